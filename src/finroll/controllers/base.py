@@ -1,0 +1,159 @@
+"""What every controller shares: the protocol, its step result, its status, its problem.
+
+A controller is built once from a :class:`ControlProblem` (what it may know: the model views,
+the limits, the sample time) and then driven by the harness with ``reset`` and ``step``.
+Expensive work (building solvers) belongs in the constructor; ``step`` only updates numbers.
+A solver failure is a :class:`Status` plus a documented fallback command, never an exception.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Protocol, runtime_checkable
+
+import casadi as ca
+import numpy as np
+
+from finroll.plant.linearize import LinearModel, linearize
+from finroll.plant.model import RollModel
+from finroll.plant.params import ShipParams
+
+__all__ = ["ControlProblem", "Controller", "Limits", "Status", "StepResult"]
+
+
+class Status(enum.Enum):
+    """Outcome of one controller step."""
+
+    OK = "ok"  #: solved to tolerance (or no solver involved)
+    INACCURATE = "inaccurate"  #: the solver stopped with a usable but inexact solution
+    INFEASIBLE = "infeasible"  #: the problem had no solution; the fallback was applied
+    FAILED = "failed"  #: the solver failed (numerics, iteration limit); fallback applied
+
+    @property
+    def is_failure(self) -> bool:
+        """True when a fallback command was applied."""
+        return self in (Status.INFEASIBLE, Status.FAILED)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One controller step.
+
+    Attributes
+    ----------
+    u : float
+        Fin angle command alpha_c [rad].
+    status : Status
+    wall_time : float
+        Wall-clock time of the whole ``step`` call [s] (set by the controller).
+    solver_time : float or None
+        The solver's own reported time [s]; None when no solver is involved.
+    iterations : int or None
+        Solver iterations, where there is a solver.
+    info : dict
+        Controller-specific diagnostics (e.g. gamma, slack use), JSON-ready numbers.
+    """
+
+    u: float
+    status: Status = Status.OK
+    wall_time: float = 0.0
+    solver_time: float | None = None
+    iterations: int | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The interface the harness drives."""
+
+    name: str
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """Clear all internal state; ``x0`` is the initial state (SI), ``t0`` the time [s]."""
+        ...
+
+    def step(self, x: np.ndarray, t: float) -> StepResult:
+        """Return the command for measured state ``x`` (shape (3,), SI) at time ``t`` [s]."""
+        ...
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Actuator and flow limits a controller must respect.
+
+    Attributes
+    ----------
+    alpha_sat : float
+        Fin angle magnitude limit, command and mechanical [rad].
+    slew : float
+        Fin rate limit [rad/s].
+    alpha_stall : float
+        Effective angle of attack limit (dynamic stall) [rad].
+    """
+
+    alpha_sat: float
+    slew: float
+    alpha_stall: float
+
+    def command_step(self, Ts: float) -> float:
+        """Largest command change per sample, ``slew Ts`` [rad]."""
+        return self.slew * Ts
+
+
+@dataclass(frozen=True)
+class ControlProblem:
+    """What a controller may know about the plant.
+
+    Parameters
+    ----------
+    params : ShipParams
+        The controller's (nominal) model parameters; the truth plant may differ.
+    Ts : float
+        Sample time [s].
+
+    Attributes
+    ----------
+    model : RollModel
+        Continuous symbolic model (``model.f``).
+    discrete : casadi.Function
+        ``F(x, u, d)`` at ``Ts``.
+    linear : LinearModel
+        Discrete linearisation at the origin (A, B, E at ``Ts``).
+    linear_continuous : LinearModel
+        Continuous Jacobians at the origin.
+    limits : Limits
+    preview : callable or None
+        ``preview(t, n) -> ndarray (n,)``: the wave moment [N m] over the next ``n`` samples,
+        handed over by the harness only when a scenario grants preview.
+    """
+
+    params: ShipParams
+    Ts: float = 0.5
+    preview: Any = None
+
+    @cached_property
+    def model(self) -> RollModel:
+        return RollModel(self.params)
+
+    @cached_property
+    def discrete(self) -> ca.Function:
+        return self.model.discrete(self.Ts)
+
+    @cached_property
+    def linear(self) -> LinearModel:
+        return linearize(self.model, Ts=self.Ts)
+
+    @cached_property
+    def linear_continuous(self) -> LinearModel:
+        return linearize(self.model)
+
+    @property
+    def limits(self) -> Limits:
+        return Limits(self.params.alpha_sat, self.params.slew, self.params.alpha_stall)
+
+    @property
+    def c_alpha_e(self) -> np.ndarray:
+        """Row ``c`` with ``alpha_e ~ c x`` near the origin, shape (3,)."""
+        return self.linear.C[3].copy()

@@ -1,0 +1,401 @@
+"""Waves: spectra, sea states, encounter frequency and the wave roll moment.
+
+Sources (restated in the project's seakeeping notes):
+
+* ITTC / Bretschneider spectrum ``S(w) = A w^-5 exp(-B w^-4)`` with the ITTC coefficients for
+  the modal (T0), mean (T1) and zero-crossing (Tz) periods, as in Fossen's MSS
+  ``waveSpectrum.m``; ``T0 = 1.296 T1 = 1.409 Tz``.
+* JONSWAP spectrum in the DNV-RP-C205 form, with the approximate normalisation
+  ``1 - 0.287 ln(gamma)``.
+* Sea states: Bales (1983), North Atlantic annual statistics, WMO sea state codes 4-7.
+* Encounter frequency ``w_e = w - w^2 U cos(chi) / g``.
+* Wave roll moment: the paper's eq. (12) ``Ixx w_e^2 alpha`` (Malekizade et al. 2016), or the
+  Froude-Krylov moment ``r Delta GM alpha`` for a ship small against the wavelength.
+
+Spectra are one-sided [m^2 s/rad], omega in rad/s. Heading chi [rad]: 0 following sea, pi head
+sea, pi/2 beam sea.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from finroll.errors import ParameterError, UnknownNameError
+from finroll.units import G
+
+__all__ = [
+    "SEA_STATES",
+    "IrregularSea",
+    "RegularWave",
+    "SeaState",
+    "encounter_frequency",
+    "ittc_spectrum",
+    "jonswap_spectrum",
+    "sea_state",
+    "spectrum",
+]
+
+#: ITTC coefficients ``(a, b)``: ``A = a Hs^2 / T^4``, ``B = b / T^4`` for each period kind.
+_ITTC_COEFFS = {"modal": (487.0, 1949.0), "mean": (173.0, 691.0), "zero-crossing": (123.0, 495.0)}
+_SPECTRA = ("ittc", "jonswap")
+_MOMENT_MODELS = ("paper", "froude-krylov")
+#: Largest number of array elements evaluated at once in a sum over wave components.
+_CHUNK_ELEMENTS = 500_000
+
+
+def _real(name: str, value: Any, allowed: str, unit: str, ok: Any) -> float:
+    """Return ``value`` as a float, or raise ParameterError if it is not finite or ``ok`` fails."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, allowed, unit) from None
+    if not math.isfinite(x) or not ok(x):
+        raise ParameterError(name, value, allowed, unit)
+    return x
+
+
+def _integer(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ParameterError(name, value, f"an integer >= {minimum}")
+    return int(value)
+
+
+def _choice(name: str, value: Any, known: tuple[str, ...]) -> str:
+    if value not in known:
+        raise ParameterError(name, value, "one of " + ", ".join(repr(k) for k in known))
+    return value
+
+
+def _check_hs(Hs: Any) -> float:
+    return _real("Hs", Hs, ">= 0 and finite", "m", lambda x: x >= 0)
+
+
+def _check_period(name: str, T: Any) -> float:
+    return _real(name, T, "> 0 and finite", "s", lambda x: x > 0)
+
+
+def _check_gamma(gamma: Any) -> float:
+    return _real("gamma", gamma, "in [1, 7]", "", lambda x: 1.0 <= x <= 7.0)
+
+
+def encounter_frequency(omega: ArrayLike, speed: float, heading: float) -> np.ndarray | float:
+    """Frequency of encounter, ``w_e = w - w^2 U cos(chi) / g`` (deep water).
+
+    Parameters
+    ----------
+    omega : array_like of float [rad/s]
+        Absolute wave frequency.
+    speed, heading : float [m/s, rad]
+        Ship speed U; wave heading chi (0 following sea, pi head sea, pi/2 beam sea).
+
+    Returns
+    -------
+    ndarray or float [rad/s]
+        Encounter frequency (negative in following seas when the ship overtakes the waves).
+        A scalar ``omega`` gives a float.
+    """
+    w = np.asarray(omega, dtype=float)
+    # cos(pi/2) is 6e-17, not 0: beam sea must give w_e == w exactly.
+    c = np.cos(heading)
+    c = np.where(np.abs(c) < 1e-12, 0.0, c)
+    out = w - w**2 * speed * c / G
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def _log_omega(omega: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positive-omega mask, a safe omega (1 where omega <= 0) and its logarithm."""
+    w = np.asarray(omega, dtype=float)
+    pos = w > 0
+    safe = np.where(pos, w, 1.0)
+    return pos, safe, np.log(safe)
+
+
+def ittc_spectrum(omega: ArrayLike, Hs: float, T: float, period: str = "modal") -> np.ndarray:
+    """ITTC (two-parameter Bretschneider) wave spectrum ``A w^-5 exp(-B w^-4)``.
+
+    Parameters
+    ----------
+    omega, Hs : array_like of float, float [rad/s, m]
+        Wave frequency (the spectrum is 0 for ``omega <= 0``); significant wave height (>= 0).
+    T, period : float [s], {"modal", "mean", "zero-crossing"}
+        Period, of the kind ``period``: modal (peak) period T0, mean period T1 or zero-crossing
+        period Tz; ``T0 = 1.296 T1 = 1.409 Tz``.
+
+    Returns
+    -------
+    ndarray of float [m^2 s/rad]
+        One-sided spectral density, shape of ``omega``.
+    """
+    Hs = _check_hs(Hs)
+    T = _check_period("T", T)
+    a, b = _ITTC_COEFFS[_choice("period", period, tuple(_ITTC_COEFFS))]
+    A, B = a * Hs**2 / T**4, b / T**4
+    pos, w, logw = _log_omega(omega)
+    with np.errstate(over="ignore"):
+        s = A * np.exp(-5.0 * logw - B * w**-4.0)
+    return np.where(pos, s, 0.0)
+
+
+def jonswap_spectrum(omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
+    """JONSWAP wave spectrum in the DNV-RP-C205 form.
+
+    ``S(w) = (1 - 0.287 ln g) (5/16) Hs^2 w0^4 w^-5 exp(-1.25 (w0/w)^4) g^r`` with
+    ``r = exp(-(w - w0)^2 / (2 s^2 w0^2))``, ``w0 = 2 pi / Tp``, ``s = 0.07`` for ``w <= w0`` and
+    0.09 above. The normalisation ``1 - 0.287 ln g`` is approximate: the area is Hs^2/16 only to
+    within about 1 % (exact for gamma = 1, the Pierson-Moskowitz spectrum).
+
+    Parameters
+    ----------
+    omega, Hs : array_like of float, float [rad/s, m]
+        Wave frequency (the spectrum is 0 for ``omega <= 0``); significant wave height (>= 0).
+    Tp, gamma : float [s, -]
+        Peak period (> 0); peak enhancement factor, in [1, 7].
+
+    Returns
+    -------
+    ndarray of float [m^2 s/rad]
+        One-sided spectral density, shape of ``omega``.
+    """
+    Hs = _check_hs(Hs)
+    Tp = _check_period("Tp", Tp)
+    gamma = _check_gamma(gamma)
+    w0 = 2.0 * np.pi / Tp
+    pos, w, logw = _log_omega(omega)
+    A = (1.0 - 0.287 * math.log(gamma)) * 5.0 / 16.0 * Hs**2 * w0**4
+    sigma = np.where(w <= w0, 0.07, 0.09)
+    peak = np.exp(-((w - w0) ** 2) / (2.0 * sigma**2 * w0**2))
+    with np.errstate(over="ignore"):
+        s = A * np.exp(-5.0 * logw - 1.25 * (w0 / w) ** 4 + math.log(gamma) * peak)
+    return np.where(pos, s, 0.0)
+
+
+def spectrum(name: str, omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
+    """Wave spectrum [m^2 s/rad] by ``name`` in {"ittc", "jonswap"}.
+
+    For ``"ittc"``, ``Tp`` [s] is the modal period T0 and ``gamma`` is ignored; see
+    :func:`ittc_spectrum` and :func:`jonswap_spectrum` for the other parameters.
+    """
+    if _choice("spectrum", name, _SPECTRA) == "ittc":
+        return ittc_spectrum(omega, Hs, Tp, period="modal")
+    return jonswap_spectrum(omega, Hs, Tp, gamma)
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """A WMO sea state with Bales (1983) North Atlantic annual statistics.
+
+    ``code`` (WMO), ``name``, mean ``Hs`` [m] and the ``Hs_range`` [m] defining the code, most
+    probable modal period ``Tp`` [s] and its 5-95 % range ``Tp_range`` [s], and ``source``.
+    """
+
+    code: int
+    name: str
+    Hs: float
+    Hs_range: tuple[float, float]
+    Tp: float
+    Tp_range: tuple[float, float]
+    source: str
+
+
+_BALES = "Bales (1983), North Atlantic annual sea state statistics (WMO codes)"
+
+#: WMO sea states 4-7 from Bales (1983), North Atlantic annual.
+SEA_STATES: dict[int, SeaState] = {
+    4: SeaState(4, "moderate", 1.88, (1.25, 2.5), 8.8, (6.1, 15.2), _BALES),
+    5: SeaState(5, "rough", 3.25, (2.5, 4.0), 9.7, (8.3, 15.5), _BALES),
+    6: SeaState(6, "very rough", 5.0, (4.0, 6.0), 12.4, (9.8, 16.2), _BALES),
+    7: SeaState(7, "high", 7.5, (6.0, 9.0), 15.0, (11.8, 18.5), _BALES),
+}
+
+
+def sea_state(code: int) -> SeaState:
+    """The :class:`SeaState` of a WMO code (4-7); raises UnknownNameError otherwise."""
+    try:
+        return SEA_STATES[code]
+    except (KeyError, TypeError):
+        raise UnknownNameError("sea state", str(code), [str(k) for k in SEA_STATES]) from None
+
+
+def _check_heading_speed(heading: Any, speed: Any) -> None:
+    _real("heading", heading, "finite", "rad", lambda x: True)
+    _real("speed", speed, ">= 0 and finite", "m/s", lambda x: x >= 0)
+
+
+@dataclass(frozen=True)
+class RegularWave:
+    """The paper's regular wave (eqs. 12-13).
+
+    Effective wave slope ``alpha(t) = alpha_max sin(chi) cos(w_e t)``.
+
+    Parameters
+    ----------
+    omega : float [rad/s]
+        Wave frequency, > 0.
+    slope_amplitude : float [rad]
+        Maximum wave slope alpha_max, in [0, 0.5).
+    heading, speed : float [rad, m/s]
+        Wave heading chi (0 following, pi head, pi/2 beam sea) and ship speed (>= 0).
+    moment_model : {"paper", "froude-krylov"}
+        Roll moment model, see :meth:`roll_moment`. The default is ``"paper"`` (eq. 12), to
+        reproduce the paper.
+    """
+
+    omega: float
+    slope_amplitude: float
+    heading: float = np.pi / 2
+    speed: float = 0.0
+    moment_model: str = "paper"
+
+    def __post_init__(self) -> None:
+        _real("omega", self.omega, "> 0 and finite", "rad/s", lambda x: x > 0)
+        _real("slope_amplitude", self.slope_amplitude, "in [0, 0.5)", "rad", lambda x: 0 <= x < 0.5)
+        _check_heading_speed(self.heading, self.speed)
+        _choice("moment_model", self.moment_model, _MOMENT_MODELS)
+
+    @property
+    def omega_e(self) -> float:
+        """Encounter frequency [rad/s]."""
+        return float(encounter_frequency(self.omega, self.speed, self.heading))
+
+    def slope(self, t: ArrayLike) -> np.ndarray:
+        """Effective roll wave slope ``alpha_max sin(chi) cos(w_e t)`` [rad] at times ``t`` [s]."""
+        amp = self.slope_amplitude * np.sin(self.heading)
+        return amp * np.cos(self.omega_e * np.asarray(t, dtype=float))
+
+    def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
+        """Wave roll moment [N m] at times ``t`` [s].
+
+        ``"paper"`` (eq. 12, the default here): ``Ixx w_e^2 alpha(t)``, equal to Froude-Krylov
+        near roll resonance but growing as w_e^4 away from it. ``"froude-krylov"``:
+        ``r Delta GM alpha(t)``. ``ship`` has ``Ixx`` [kg m^2] (rigid body, no added inertia),
+        ``Delta`` [N], ``GM`` [m] and ``wave_slope_coefficient`` r [-].
+        """
+        if self.moment_model == "paper":
+            return ship.Ixx * self.omega_e**2 * self.slope(t)
+        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
+
+
+def _sum_cos(t: ArrayLike, omega: np.ndarray, phase: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """``sum_i coef_i cos(omega_i t + phase_i)``, vectorised in chunks of t (bounded memory)."""
+    t = np.asarray(t, dtype=float)
+    flat = t.ravel()
+    out = np.empty(flat.shape)
+    rows = max(1, _CHUNK_ELEMENTS // max(1, omega.size))
+    for start in range(0, flat.size, rows):
+        tc = flat[start : start + rows]
+        out[start : start + rows] = np.cos(np.multiply.outer(tc, omega) + phase) @ coef
+    return out.reshape(t.shape)
+
+
+@dataclass(frozen=True)
+class IrregularSea:
+    """Irregular long-crested sea synthesised as a sum of components (seeded).
+
+    ``eta(t) = sum a_i cos(w_e,i t + eps_i)`` with ``a_i = sqrt(2 S(w_i) dw)``. ``[omega_min,
+    omega_max]`` is cut into ``n_components`` equal bins of width ``domega``; ``w_i`` is drawn
+    uniformly inside bin i so that the record does not repeat after ``2 pi / domega``; the
+    phases ``eps_i`` are uniform on [0, 2 pi). Both come from ``np.random.default_rng(seed)``:
+    the same parameters give identical numbers. Phases advance at the encounter frequency,
+    which avoids the singular Jacobian of the spectrum transform in following seas.
+
+    Parameters
+    ----------
+    Hs, Tp : float [m, s]
+        Significant wave height (>= 0) and peak period (> 0; the modal period T0 for "ittc").
+    spectrum, gamma : str, float [-]
+        "jonswap" or "ittc"; JONSWAP peak enhancement factor in [1, 7] (ignored by "ittc").
+    heading, speed : float [rad, m/s]
+        Wave heading chi (0 following, pi head, pi/2 beam sea) and ship speed (>= 0).
+    seed, n_components : int
+        Seed of the random frequencies and phases (>= 0); number of components (>= 100).
+    omega_min, omega_max : float [rad/s]
+        Frequency band synthesised, ``0 < omega_min < omega_max``.
+    moment_model : {"froude-krylov", "paper"}
+        Roll moment model, see :meth:`roll_moment`; the default is ``"froude-krylov"``.
+
+    Attributes
+    ----------
+    omega_i, omega_e_i, amplitude_i, phase_i : ndarray [rad/s, rad/s, m, rad]
+        Component wave and encounter frequencies, amplitudes and phases (read-only arrays).
+    domega : float [rad/s]
+        Bin width.
+    k_i, slope_amplitude_i : ndarray [rad/m, rad]
+        Deep-water wavenumbers ``omega_i^2 / g``, effective slopes ``k_i a_i |sin chi|``.
+    """
+
+    Hs: float
+    Tp: float
+    spectrum: str = "jonswap"
+    gamma: float = 3.3
+    heading: float = np.pi / 2
+    speed: float = 0.0
+    seed: int = 0
+    n_components: int = 200
+    omega_min: float = 0.2
+    omega_max: float = 3.0
+    moment_model: str = "froude-krylov"
+    omega_i: np.ndarray = field(init=False, repr=False, compare=False)
+    domega: float = field(init=False, repr=False, compare=False)
+    amplitude_i: np.ndarray = field(init=False, repr=False, compare=False)
+    phase_i: np.ndarray = field(init=False, repr=False, compare=False)
+    omega_e_i: np.ndarray = field(init=False, repr=False, compare=False)
+    k_i: np.ndarray = field(init=False, repr=False, compare=False)
+    slope_amplitude_i: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check_hs(self.Hs)
+        _check_period("Tp", self.Tp)
+        _choice("spectrum", self.spectrum, _SPECTRA)
+        _check_gamma(self.gamma)
+        _check_heading_speed(self.heading, self.speed)
+        _integer("seed", self.seed, 0)
+        n = _integer("n_components", self.n_components, 100)
+        w_lo = _real("omega_min", self.omega_min, "> 0 and finite", "rad/s", lambda x: x > 0)
+        allowed_hi = f"> omega_min = {w_lo} and finite"
+        w_hi = _real("omega_max", self.omega_max, allowed_hi, "rad/s", lambda x: x > w_lo)
+        _choice("moment_model", self.moment_model, _MOMENT_MODELS)
+
+        rng = np.random.default_rng(self.seed)
+        dw = (w_hi - w_lo) / n
+        w = w_lo + (np.arange(n) + rng.uniform(0.0, 1.0, n)) * dw
+        phase = rng.uniform(0.0, 2.0 * np.pi, n)
+        amp = np.sqrt(2.0 * spectrum(self.spectrum, w, self.Hs, self.Tp, self.gamma) * dw)
+        k = w**2 / G
+        object.__setattr__(self, "domega", dw)
+        arrays = {"omega_i": w, "amplitude_i": amp, "phase_i": phase, "k_i": k}
+        arrays["omega_e_i"] = encounter_frequency(w, self.speed, self.heading)
+        arrays["slope_amplitude_i"] = k * amp * abs(np.sin(self.heading))
+        for name, value in arrays.items():
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_sea_state(cls, code: int, **kw: Any) -> IrregularSea:
+        """Sea with the mean Hs and most probable Tp of WMO ``code`` (keywords may override)."""
+        ss = sea_state(code)
+        return cls(**{"Hs": ss.Hs, "Tp": ss.Tp, **kw})
+
+    def elevation(self, t: ArrayLike) -> np.ndarray:
+        """Wave elevation ``sum a_i cos(w_e,i t + eps_i)`` [m] at times ``t`` [s]."""
+        return _sum_cos(t, self.omega_e_i, self.phase_i, self.amplitude_i)
+
+    def slope(self, t: ArrayLike) -> np.ndarray:
+        """Effective roll wave slope ``sum k_i a_i |sin chi| cos(w_e,i t + eps_i)`` [rad]."""
+        return _sum_cos(t, self.omega_e_i, self.phase_i, self.slope_amplitude_i)
+
+    def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
+        """Wave roll moment [N m] at times ``t`` [s].
+
+        ``"froude-krylov"`` (the default here): ``r Delta GM alpha(t)``. ``"paper"`` (eq. 12 per
+        component): ``sum Ixx w_e,i^2 k_i a_i |sin chi| cos(w_e,i t + eps_i)``, which grows as
+        w_e^4 away from roll resonance. ``ship`` as in :meth:`RegularWave.roll_moment`.
+        """
+        if self.moment_model == "paper":
+            coef = ship.Ixx * self.omega_e_i**2 * self.slope_amplitude_i
+            return _sum_cos(t, self.omega_e_i, self.phase_i, coef)
+        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
