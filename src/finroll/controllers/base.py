@@ -8,7 +8,10 @@ A solver failure is a :class:`Status` plus a documented fallback command, never 
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Protocol, runtime_checkable
@@ -16,11 +19,20 @@ from typing import Any, Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
+from finroll.errors import UnknownNameError
 from finroll.plant.linearize import LinearModel, linearize
 from finroll.plant.model import RollModel
 from finroll.plant.params import ShipParams
 
-__all__ = ["ControlProblem", "Controller", "Limits", "Status", "StepResult"]
+__all__ = [
+    "ControlProblem",
+    "Controller",
+    "ControllerBase",
+    "Limits",
+    "Status",
+    "StepResult",
+    "check_options",
+]
 
 
 class Status(enum.Enum):
@@ -157,3 +169,45 @@ class ControlProblem:
     def c_alpha_e(self) -> np.ndarray:
         """Row ``c`` with ``alpha_e ~ c x`` near the origin, shape (3,)."""
         return self.linear.C[3].copy()
+
+
+class ControllerBase:
+    """Convenience base class: input copying, wall timing and the last applied command.
+
+    Subclasses implement ``_step(x, t) -> StepResult`` (``wall_time`` is filled in here) and
+    may extend ``reset``. ``step`` never mutates the caller's array.
+
+    Attributes
+    ----------
+    problem : ControlProblem
+    u_prev : float
+        The command returned by the previous step [rad] (0 after ``reset``).
+    """
+
+    name = "base"
+
+    def __init__(self, problem: ControlProblem) -> None:
+        self.problem = problem
+        self.u_prev = 0.0
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """Clear internal state."""
+        self.u_prev = 0.0
+
+    def step(self, x: np.ndarray, t: float) -> StepResult:
+        """Time ``_step`` on a private copy of ``x`` and remember the command."""
+        start = time.perf_counter()
+        result = self._step(np.array(x, dtype=float, copy=True).reshape(3), float(t))
+        self.u_prev = result.u
+        return dataclasses.replace(result, wall_time=time.perf_counter() - start)
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+def check_options(controller: str, options: dict[str, Any], allowed: Iterable[str]) -> None:
+    """Reject option names a controller does not know, with a "did you mean"."""
+    allowed = list(allowed)
+    for key in options:
+        if key not in allowed:
+            raise UnknownNameError(f"option of controller {controller!r}", key, allowed)
