@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["G", "KNOT", "from_deg", "kn_to_ms", "ms_to_kn", "to_deg"]
+__all__ = ["KNOT", "G", "from_deg", "kn_to_ms", "ms_to_kn", "to_deg"]
 
 #: Standard gravity [m/s^2], the value the paper uses.
 G = 9.81

@@ -12,7 +12,7 @@ import importlib.util
 from dataclasses import dataclass
 from typing import Any
 
-from finroll.controllers.base import ControlProblem, Controller
+from finroll.controllers.base import Controller, ControlProblem
 from finroll.errors import UnknownNameError
 
 __all__ = ["REGISTRY", "ControllerSpec", "available", "make_controller", "register", "spec"]
@@ -104,36 +104,43 @@ def make_controller(
 _BUILTIN = (
     ControllerSpec("passive", "finroll.controllers.baselines:Passive", "fins held at zero"),
     ControllerSpec(
-        "pid", "finroll.controllers.baselines:PID",
+        "pid",
+        "finroll.controllers.baselines:PID",
         "roll angle and rate feedback with anti-windup integral, saturated",
     ),
     ControllerSpec(
-        "lqr", "finroll.controllers.baselines:LQR",
+        "lqr",
+        "finroll.controllers.baselines:LQR",
         "discrete LQR on the linearised model (paper's Q, R), saturated",
         ("control",),
     ),
     ControllerSpec(
-        "rmpc-lmi", "finroll.controllers.rmpc_lmi:RobustMPC",
+        "rmpc-lmi",
+        "finroll.controllers.rmpc_lmi:RobustMPC",
         "the paper's LMI robust MPC (Theorem 1), solved every step (cvxpy + Clarabel)",
         ("cvxpy", "clarabel"),
     ),
     ControllerSpec(
-        "rmpc-offline", "finroll.controllers.rmpc_offline:ScheduledRobustMPC",
+        "rmpc-offline",
+        "finroll.controllers.rmpc_offline:ScheduledRobustMPC",
         "Wan & Kothare scheduled robust MPC: nested ellipsoids and gains computed offline",
         ("cvxpy", "clarabel"),
     ),
     ControllerSpec(
-        "mpc-qp", "finroll.controllers.linear_mpc:LinearMPC",
+        "mpc-qp",
+        "finroll.controllers.linear_mpc:LinearMPC",
         "linear MPC on the discrete linearisation, one QP per step (OSQP)",
         ("osqp",),
     ),
     ControllerSpec(
-        "nmpc-ipopt", "finroll.controllers.nmpc:NonlinearMPC",
+        "nmpc-ipopt",
+        "finroll.controllers.nmpc:NonlinearMPC",
         "nonlinear MPC, multiple shooting on the CasADi model (IPOPT)",
         ("casadi",),
     ),
     ControllerSpec(
-        "nmpc-rti", "finroll.controllers.nmpc_rti:RealTimeIterationMPC",
+        "nmpc-rti",
+        "finroll.controllers.nmpc_rti:RealTimeIterationMPC",
         "nonlinear MPC by real-time iteration: one SQP step per sample (OSQP)",
         ("casadi", "osqp"),
     ),

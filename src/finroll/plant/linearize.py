@@ -182,6 +182,14 @@ def linearize(
     C = np.vstack([np.eye(model.nx), c_alpha])
     D = np.zeros((C.shape[0], model.nu))
     return LinearModel(
-        A=A, B=B, E=E, C=C, D=D, Ts=None if Ts is None else float(Ts),
-        x_op=x0, u_op=u0, d_op=d0, params_name=model.params.name,
+        A=A,
+        B=B,
+        E=E,
+        C=C,
+        D=D,
+        Ts=None if Ts is None else float(Ts),
+        x_op=x0,
+        u_op=u0,
+        d_op=d0,
+        params_name=model.params.name,
     )

@@ -183,7 +183,12 @@ class RollModel:
 
         def actuator(t: float) -> ca.SX:
             angle, _ = fin_angle(
-                x0[2], alpha_c, t, T_e=prm.T_e, K_dc=prm.K_dc, alpha_sat=prm.alpha_sat,
+                x0[2],
+                alpha_c,
+                t,
+                T_e=prm.T_e,
+                K_dc=prm.K_dc,
+                alpha_sat=prm.alpha_sat,
                 slew=prm.slew,
             )
             return angle
@@ -202,14 +207,22 @@ class RollModel:
             k4 = rhs(y + h * k3, a1, tau[2 * i + 2])
             y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         _, rate0 = fin_angle(
-            x0[2], alpha_c, 0.0, T_e=prm.T_e, K_dc=prm.K_dc, alpha_sat=prm.alpha_sat,
+            x0[2],
+            alpha_c,
+            0.0,
+            T_e=prm.T_e,
+            K_dc=prm.K_dc,
+            alpha_sat=prm.alpha_sat,
             slew=prm.slew,
         )
         rate_max = ca.fabs(rate0)  # the lag's rate is largest when the command changes
         x_next = ca.vertcat(y, actuator(Ts))
         return ca.Function(
-            "truth_step", [x0, alpha_c, tau], [x_next, rate_max],
-            ["x", "alpha_c", "tau"], ["x_next", "alpha_m_rate_max"],
+            "truth_step",
+            [x0, alpha_c, tau],
+            [x_next, rate_max],
+            ["x", "alpha_c", "tau"],
+            ["x_next", "alpha_m_rate_max"],
         )
 
 

@@ -101,8 +101,7 @@ def encounter_frequency(omega: ArrayLike, speed: float, heading: float) -> np.nd
     """
     w = np.asarray(omega, dtype=float)
     # cos(pi/2) is 6e-17, not 0: beam sea must give w_e == w exactly.
-    c = np.cos(heading)
-    c = np.where(np.abs(c) < 1e-12, 0.0, c)
+    c = 0.0 if abs(math.cos(heading)) < 1e-12 else math.cos(heading)
     out = w - w**2 * speed * c / G
     return float(out) if np.ndim(out) == 0 else out
 

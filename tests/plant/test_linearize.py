@@ -1,0 +1,100 @@
+"""Linearisation: roll mode of the decay test, Jacobians against finite differences and ZOH."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+from scipy import signal
+
+from finroll.plant.linearize import linearize
+from finroll.plant.model import RollModel
+from finroll.plant.params import preset
+
+ZETA_DECAY = math.log(10 / 4.5) / (2 * math.pi)
+TS = 0.5
+
+
+@pytest.fixture(scope="module")
+def consistent():
+    return RollModel(preset("paper-consistent"))
+
+
+def test_consistent_roll_mode_is_the_decay_test(consistent):
+    lin = linearize(consistent)
+    wn, zeta = lin.roll_mode()
+    assert 2 * math.pi / wn == pytest.approx(15.0, abs=1e-6)
+    assert zeta == pytest.approx(ZETA_DECAY, abs=1e-6)
+    # python-control's own damp() on the exported model agrees
+    wn_c, zeta_c, poles = control.damp(lin.to_control(), doprint=False)
+    roll = np.argmax(np.abs(np.imag(poles)))
+    assert 2 * math.pi / wn_c[roll] == pytest.approx(15.0, abs=1e-6)
+    assert zeta_c[roll] == pytest.approx(ZETA_DECAY, abs=1e-6)
+
+
+def test_discrete_export_has_dt_and_names(consistent):
+    sys = linearize(consistent, Ts=TS).to_control()
+    assert sys.dt == TS
+    assert sys.state_labels == ["phi", "p", "alpha_m"]
+    assert sys.input_labels == ["alpha_c", "tau_d"]
+    assert sys.output_labels == ["phi", "p", "alpha_m", "alpha_e"]
+    # discrete poles map to the same roll mode (RK4 with 8 substeps: ~1e-8 relative)
+    wn, zeta, _ = control.damp(sys, doprint=False)
+    assert np.max(wn[:2]) == pytest.approx(2 * math.pi / 15, rel=1e-7)
+
+
+@pytest.mark.parametrize("point", [(0.1, 0.02, 0.05, 0.03, 1e6), (-0.3, -0.05, 0.2, -0.1, 0.0)])
+def test_discrete_jacobians_match_central_differences(consistent, point):
+    # off the origin, where p|p| is smooth (at p = 0 its central difference is h, not 0)
+    F = consistent.discrete(TS)
+    z0 = np.array(point, dtype=float)
+    lin = linearize(consistent, Ts=TS, x_op=z0[:3], u_op=z0[3], d_op=z0[4])
+    steps = np.array([1e-5, 1e-5, 1e-5, 1e-5, 1e4])  # the disturbance is in N m (waves ~1e7)
+    jac_fd = np.zeros((3, 5))
+    for j, h in enumerate(steps):
+        dz = np.zeros(5)
+        dz[j] = h
+        zp, zm = z0 + dz, z0 - dz
+        fp = np.asarray(F(zp[:3], zp[3], zp[4])).ravel()
+        fm = np.asarray(F(zm[:3], zm[3], zm[4])).ravel()
+        jac_fd[:, j] = (fp - fm) / (2 * h)
+    analytic = np.hstack([lin.A, lin.B, lin.E])
+    # truncation h^2 |d3F| / 6 ~ 1e-10 and rounding eps |F| / h ~ 2e-11: 1e-9 is ten times both
+    np.testing.assert_allclose(jac_fd[:, :4], analytic[:, :4], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(jac_fd[:, 4], analytic[:, 4], rtol=1e-7, atol=1e-18)
+
+
+def test_discrete_jacobians_match_exact_zoh(consistent):
+    cont = linearize(consistent)
+    disc = linearize(consistent, Ts=TS)
+    Ad, BEd, *_ = signal.cont2discrete(
+        (cont.A, np.hstack([cont.B, cont.E]), np.eye(3), np.zeros((3, 2))), TS, method="zoh"
+    )
+    # RK4 is exact to 4th order: the relative error of exp(lambda h) per substep is about
+    # (lambda h)^5 / 120, so over M substeps about M (lambda h)^5 / 120 for the fastest pole.
+    M = 8
+    lam_h = 5.0 * TS / M  # actuator pole 1/T_e = 5 /s
+    bound = M * lam_h**5 / 120
+    np.testing.assert_allclose(disc.A, Ad, rtol=0, atol=2 * bound * np.abs(Ad).max())
+    np.testing.assert_allclose(disc.B, BEd[:, :1], rtol=0, atol=2 * bound * np.abs(BEd[:, 0]).max())
+    np.testing.assert_allclose(disc.E, BEd[:, 1:], rtol=0, atol=2 * bound * np.abs(BEd[:, 1]).max())
+    assert bound < 3e-4  # and the error is that small in fact
+
+
+def test_linearize_accepts_params_and_json(consistent):
+    lin = linearize(preset("paper-printed"), Ts=TS)
+    data = json.loads(lin.to_json())
+    assert data["discrete"] is True and data["Ts_s"] == TS
+    assert data["roll_natural_period_s"] == pytest.approx(2 * math.pi / lin.roll_mode()[0])
+    assert np.allclose(data["A"], lin.A)
+
+
+def test_operating_point_changes_the_restoring_slope(consistent):
+    phi0 = 0.3
+    lin = linearize(consistent, x_op=[phi0, 0.0, 0.0])
+    p = consistent.params
+    slope = p.Delta * (p.c1 + 3 * p.c3 * phi0**2 + 5 * p.c5 * phi0**4) / p.inertia
+    assert lin.A[1, 0] == pytest.approx(-slope, rel=1e-12)
