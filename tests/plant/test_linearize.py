@@ -42,7 +42,7 @@ def test_discrete_export_has_dt_and_names(consistent):
     assert sys.input_labels == ["alpha_c", "tau_d"]
     assert sys.output_labels == ["phi", "p", "alpha_m", "alpha_e"]
     # discrete poles map to the same roll mode (RK4 with 8 substeps: ~1e-8 relative)
-    wn, zeta, _ = control.damp(sys, doprint=False)
+    wn, _, _ = control.damp(sys, doprint=False)
     assert np.max(wn[:2]) == pytest.approx(2 * math.pi / 15, rel=1e-7)
 
 

@@ -39,7 +39,7 @@ def test_remainder_vanishes_for_a_linear_plant():
 
 
 def test_region_is_validated():
-    with pytest.raises(ParameterError, match="region.p_max"):
+    with pytest.raises(ParameterError, match=r"region\.p_max"):
         Region(p_max=-1.0)
     with pytest.raises(ParameterError, match="margin"):
         lipschitz_bound(preset("paper-printed"), margin=0.5, n_fit=10, n_verify=10)
