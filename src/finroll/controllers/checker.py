@@ -1,0 +1,165 @@
+"""A public conformance check for controllers, in the spirit of Gymnasium's ``check_env``.
+
+:func:`check_controller` drives a controller through ``reset`` and ``step`` and raises an
+``AssertionError`` naming the controller and the broken rule. The test suite runs it over every
+registered controller; third-party controllers can run it too.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from finroll.controllers.base import Controller, ControlProblem, Status, StepResult
+from finroll.units import from_deg
+
+__all__ = ["DETERMINISM_ROLL0", "check_controller"]
+
+#: Initial roll of the determinism closed loop [rad] (8 deg).
+DETERMINISM_ROLL0 = from_deg(8.0)
+#: Tolerance on the command magnitude limit [rad].
+_SAT_TOL = 1e-9
+#: Tolerance on the repeatability of commands after ``reset`` [rad].
+_REPEAT_TOL = 1e-9
+
+
+def _label(controller: Any) -> str:
+    return repr(getattr(controller, "name", type(controller).__name__))
+
+
+def _check_result(result: Any, who: str, alpha_sat: float, where: str) -> float:
+    """Assert the rules every StepResult obeys; return its command [rad]."""
+    assert isinstance(result, StepResult), (
+        f"controller {who}: step returned {type(result).__name__}, not StepResult ({where})"
+    )
+    u = result.u
+    assert isinstance(u, float | np.floating) and not isinstance(u, bool), (
+        f"controller {who}: command u = {u!r} is a {type(u).__name__}, not a float ({where})"
+    )
+    u = float(u)
+    assert math.isfinite(u), f"controller {who}: command u = {u!r} is not finite ({where})"
+    assert abs(u) <= alpha_sat + _SAT_TOL, (
+        f"controller {who}: |u| = {abs(u):.12g} rad exceeds alpha_sat = {alpha_sat:.12g} rad "
+        f"({where})"
+    )
+    assert isinstance(result.status, Status), (
+        f"controller {who}: status {result.status!r} is not a Status member ({where})"
+    )
+    wall = result.wall_time
+    assert isinstance(wall, float | int) and math.isfinite(wall) and wall > 0, (
+        f"controller {who}: wall_time = {wall!r} must be a finite number > 0 [s] ({where})"
+    )
+    st = result.solver_time
+    assert st is None or (isinstance(st, float | int) and math.isfinite(st) and st >= 0), (
+        f"controller {who}: solver_time = {st!r} must be None or a finite number >= 0 [s] ({where})"
+    )
+    it = result.iterations
+    it_ok = isinstance(it, int | np.integer) and not isinstance(it, bool) and it >= 0
+    assert it is None or it_ok, (
+        f"controller {who}: iterations = {it!r} must be None or an int >= 0 ({where})"
+    )
+    assert isinstance(result.info, dict), (
+        f"controller {who}: info must be a dict, got {type(result.info).__name__} ({where})"
+    )
+    return u
+
+
+def _step_checked(
+    controller: Controller, x: np.ndarray, t: float, who: str, alpha_sat: float, where: str
+) -> float:
+    before = x.copy()
+    result = controller.step(x, t)
+    assert np.array_equal(x, before), (
+        f"controller {who}: step mutated its input array ({where}): {before} -> {x}"
+    )
+    return _check_result(result, who, alpha_sat, where)
+
+
+def _closed_loop(
+    controller: Controller, problem: ControlProblem, x0: np.ndarray, n: int, who: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``n`` steps on the discretised model (no waves); return states (n, 3) and commands."""
+    controller.reset(x0.copy(), 0.0)
+    F = problem.discrete
+    xs, us = np.zeros((n, 3)), np.zeros(n)
+    x = x0.copy()
+    for k in range(n):
+        xs[k] = x
+        us[k] = _step_checked(
+            controller,
+            x.copy(),
+            k * problem.Ts,
+            who,
+            problem.limits.alpha_sat,
+            f"closed loop step {k}",
+        )
+        x = np.asarray(F(x, us[k], 0.0), dtype=float).reshape(3)
+    return xs, us
+
+
+def check_controller(
+    controller: Controller, problem: ControlProblem, n_steps: int = 20, seed: int = 0
+) -> None:
+    """Check that a controller obeys the :class:`Controller` contract.
+
+    The controller is reset and stepped on ``n_steps`` random states (seeded: roll within
+    +-15 deg, rate within +-3 deg/s, fin within +-alpha_sat), then run twice in closed loop on
+    ``problem.discrete`` from an 8 deg roll, with a ``reset`` before each run. Checked:
+
+    * ``name`` is a str and the object has ``reset`` and ``step``;
+    * each step returns a :class:`StepResult` whose command is a finite float with
+      ``|u| <= alpha_sat + 1e-9`` [rad], whose status is a :class:`Status` member, whose
+      ``wall_time`` is finite and > 0 [s], ``solver_time`` None or >= 0 [s], ``iterations``
+      None or an int >= 0, and ``info`` a dict;
+    * ``step`` does not mutate the array it is given;
+    * determinism: after ``reset`` the same states at the same times give the same commands,
+      to 1e-9 rad (the second run is fed the first run's states).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (built for ``problem``).
+    problem : ControlProblem
+        Its problem (limits, sample time, discrete model).
+    n_steps : int
+        Random steps, and steps of each closed-loop run, >= 1.
+    seed : int
+        Seed of the random states.
+
+    Raises
+    ------
+    AssertionError
+        Naming the controller and the first rule it breaks.
+    """
+    assert isinstance(n_steps, int) and n_steps >= 1, f"n_steps = {n_steps!r} must be an int >= 1"
+    who = _label(controller)
+    name = getattr(controller, "name", None)
+    assert isinstance(name, str), f"controller {who}: attribute 'name' must be a str, got {name!r}"
+    for method in ("reset", "step"):
+        assert callable(getattr(controller, method, None)), (
+            f"controller {who}: has no callable {method!r}"
+        )
+    limits = problem.limits
+    rng = np.random.default_rng(seed)
+    scale = np.array([from_deg(15.0), from_deg(3.0), limits.alpha_sat])
+    states = rng.uniform(-1.0, 1.0, size=(n_steps, 3)) * scale
+
+    controller.reset(states[0].copy(), 0.0)
+    for k, x in enumerate(states):
+        _step_checked(
+            controller, x.copy(), k * problem.Ts, who, limits.alpha_sat, f"random state {k}: {x}"
+        )
+
+    x0 = np.array([DETERMINISM_ROLL0, 0.0, 0.0])
+    xs, us = _closed_loop(controller, problem, x0, n_steps, who)
+    controller.reset(x0.copy(), 0.0)
+    for k, x in enumerate(xs):
+        u = _step_checked(
+            controller, x.copy(), k * problem.Ts, who, limits.alpha_sat, f"replay step {k}"
+        )
+        assert abs(u - us[k]) <= _REPEAT_TOL * (1.0 + abs(us[k])), (
+            f"controller {who}: not deterministic after reset: step {k} gave u = {u!r} rad, "
+            f"the first run gave {us[k]!r} rad (reset must clear all internal state)"
+        )

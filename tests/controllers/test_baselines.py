@@ -1,0 +1,215 @@
+"""Baseline controllers against control theory computed independently in the tests."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+from scipy.linalg import solve_discrete_are
+
+from finroll.controllers.base import ControlProblem, Status
+from finroll.controllers.baselines import LQR, PID, PID_ADDED_DAMPING, Passive
+from finroll.errors import ParameterError, UnknownNameError
+from finroll.plant.params import PRESETS, preset
+from finroll.units import from_deg
+
+PRESET_NAMES = sorted(PRESETS)
+Q_PAPER = np.diag([1.0, 0.1, 0.1])
+R_PAPER = 0.01
+TOL = 1e-12  # float slack on limits [rad]
+
+#: Figures printed in the PID docstring table (rounded there): kd, closed-loop zeta, I-mode [s].
+PID_DOC = {
+    "paper-printed": (20.36, 0.348, 308.0),
+    "paper-consistent": (180.1, 0.327, 2801.0),
+}
+#: LQR gains printed in the LQR docstring (4 significant figures).
+LQR_DOC = {
+    "paper-printed": (0.1105, 1.879, 0.0826),
+    "paper-consistent": (0.0081, 0.2373, 0.0800),
+}
+
+
+@pytest.fixture(scope="module", params=PRESET_NAMES)
+def problem(request: pytest.FixtureRequest) -> ControlProblem:
+    return ControlProblem(preset(request.param))
+
+
+def _damping(poles: np.ndarray, Ts: float) -> float:
+    """Damping ratio of the z-plane pole pair with the largest s-plane frequency."""
+    s = np.log(np.asarray(poles, dtype=complex)) / Ts
+    pole = s[np.argmax(np.abs(s.imag))]
+    return float(-pole.real / abs(pole))
+
+
+# Passive -----------------------------------------------------------------------------------------
+def test_passive_returns_zero(problem: ControlProblem) -> None:
+    ctrl = Passive(problem)
+    ctrl.reset(np.zeros(3))
+    rng = np.random.default_rng(1)
+    for k, x in enumerate(rng.normal(size=(10, 3))):
+        res = ctrl.step(x, k * problem.Ts)
+        assert res.u == 0.0
+        assert res.status is Status.OK
+        assert res.solver_time is None
+
+
+# LQR ---------------------------------------------------------------------------------------------
+def test_lqr_gain_matches_riccati(problem: ControlProblem) -> None:
+    A, B = problem.linear.A, problem.linear.B
+    P = solve_discrete_are(A, B, Q_PAPER, np.array([[R_PAPER]]))
+    K = np.linalg.solve(R_PAPER + B.T @ P @ B, B.T @ P @ A)
+    ctrl = LQR(problem)
+    np.testing.assert_allclose(ctrl.K, K, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(ctrl.P, P, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(ctrl.K[0], LQR_DOC[problem.params.name], rtol=5e-3, atol=5e-5)
+
+
+def test_lqr_closed_loop_stable_and_cost_is_x0_P_x0(problem: ControlProblem) -> None:
+    A, B = problem.linear.A, problem.linear.B
+    ctrl = LQR(problem)
+    rho = max(abs(np.linalg.eigvals(A - B @ ctrl.K)))
+    assert rho < 1.0
+    # the paper's 12 deg initial roll; the LQR command stays far below the limits
+    x0 = np.array([from_deg(12.0), 0.0, 0.0])
+    n = int(np.ceil(np.log(1e-14) / np.log(rho)))  # rho^n < 1e-14: the tail is negligible
+    ctrl.reset(x0)
+    x, cost = x0.copy(), 0.0
+    for k in range(n):
+        u = ctrl.step(x, k * problem.Ts).u
+        assert u == pytest.approx(-float(ctrl.K[0] @ x), rel=1e-14, abs=1e-300)  # unlimited
+        cost += x @ Q_PAPER @ x + R_PAPER * u**2
+        x = A @ x + B[:, 0] * u
+    assert cost == pytest.approx(x0 @ ctrl.P @ x0, rel=1e-6)
+
+
+def test_lqr_limits_magnitude_and_rate(problem: ControlProblem) -> None:
+    ctrl = LQR(problem, u_max=from_deg(15.0))
+    du = problem.limits.command_step(problem.Ts)
+    x = 2 * from_deg(15.0) * ctrl.K[0] / (ctrl.K[0] @ ctrl.K[0])  # -K x = -30 deg
+    ctrl.reset(np.zeros(3))
+    us = [ctrl.step(x, k * problem.Ts).u for k in range(4)]
+    np.testing.assert_allclose(us, [-du, -from_deg(15.0), -from_deg(15.0), -from_deg(15.0)])
+
+
+def test_lqr_options_validated(problem: ControlProblem) -> None:
+    with pytest.raises(UnknownNameError):
+        LQR(problem, q=np.eye(3))
+    with pytest.raises(ParameterError):
+        LQR(problem, R=0.0)
+    with pytest.raises(ParameterError):
+        LQR(problem, Q=-np.eye(3))
+    with pytest.raises(ParameterError):
+        LQR(problem, u_max=problem.limits.alpha_sat * 1.01)
+    diag = LQR(problem, Q=[1.0, 0.1, 0.1])  # the diagonal alone is accepted
+    np.testing.assert_allclose(diag.K, LQR(problem).K, rtol=1e-12)
+
+
+# PID ---------------------------------------------------------------------------------------------
+def test_pid_default_damping_on_linear_model(problem: ControlProblem) -> None:
+    """Closed loop built with python-control's feedback: roll damping = passive + 0.2."""
+    ctrl = PID(problem)
+    Ts = problem.Ts
+    plant = problem.linear.to_control()[["phi", "p"], "alpha_c"]
+    # u_k = -(kp phi_k + ki I_k + kd p_k), I_k = I_{k-1} + Ts phi_k; state s_k = I_{k-1}:
+    # s+ = s + Ts phi, y = ki s + (kp + ki Ts) phi + kd p  (phi -> kp + ki Ts z / (z - 1))
+    pid = control.ss([[1.0]], [[Ts, 0.0]], [[ctrl.ki]], [[ctrl.kp + ctrl.ki * Ts, ctrl.kd]], Ts)
+    closed = control.feedback(plant, pid, sign=-1)
+    poles = closed.poles()
+    assert max(abs(poles)) < 1.0
+    zeta_passive = _damping(np.linalg.eigvals(problem.linear.A), Ts)
+    zeta = _damping(poles, Ts)
+    assert zeta == pytest.approx(zeta_passive + PID_ADDED_DAMPING, abs=1e-6)
+    kd_doc, zeta_doc, tau_doc = PID_DOC[problem.params.name]
+    assert zeta == pytest.approx(zeta_doc, abs=5e-4)  # docstring rounds to 3 decimals
+    assert ctrl.kd == pytest.approx(kd_doc, rel=5e-4)
+    # the integral adds one slow real pole; the docstring's estimate w_cl^2 / (b ki) is first
+    # order in (slow pole / roll frequency) ~ 1e-2, so it must hold to 2 %
+    slow = poles[np.argmin(abs(np.log(poles.astype(complex))))]
+    tau = -Ts / np.log(slow.real)
+    assert tau == pytest.approx(ctrl.gains.integral_time_constant, rel=2e-2)
+    assert tau == pytest.approx(tau_doc, rel=2e-2)
+
+
+def test_pid_default_gains_follow_the_design(problem: ControlProblem) -> None:
+    prm = problem.params
+    ctrl = PID(problem)
+    assert ctrl.kp * from_deg(12.0) == pytest.approx(prm.alpha_sat, rel=1e-12)
+    assert ctrl.ki == pytest.approx(ctrl.kp * prm.natural_frequency / 10.0, rel=1e-6)
+    # continuous, lag-free PD estimate: 2 zeta w_cl inertia = kp_hull + fin damping + K_alpha kd;
+    # the sampled loop's half-sample and actuator lags move kd by a few percent at most
+    w_cl = np.sqrt((prm.Delta * prm.GM + prm.K_alpha * ctrl.kp) / prm.inertia)
+    zeta_target = ctrl.gains.zeta_closed
+    kd_cont = (2 * zeta_target * w_cl * prm.inertia - prm.kp - prm.fin_damping) / prm.K_alpha
+    assert ctrl.kd == pytest.approx(kd_cont, rel=5e-2)
+    assert ctrl.gains.p_sat == pytest.approx(prm.alpha_sat / ctrl.kd, rel=1e-12)
+
+
+def test_pid_sign_opposes_roll(problem: ControlProblem) -> None:
+    ctrl = PID(problem)
+    ctrl.reset(np.zeros(3))
+    x = np.array([from_deg(1.0), from_deg(0.01), 0.0])  # small: inside the linear range
+    res = ctrl.step(x, 0.0)
+    expected = -(ctrl.kp * x[0] + ctrl.ki * problem.Ts * x[0] + ctrl.kd * x[1])
+    assert res.u == pytest.approx(expected, rel=1e-12)
+    assert res.u < 0.0  # positive roll -> negative fin -> negative (restoring) moment
+
+
+def test_pid_anti_windup_under_constant_roll(problem: ControlProblem) -> None:
+    ctrl = PID(problem)
+    Ts, u_max = problem.Ts, ctrl.u_max
+    phi = from_deg(8.0)  # kp phi < u_max: only the integral can saturate the fins
+    assert ctrl.kp * phi < u_max
+    increment = ctrl.ki * Ts * phi  # command change per step due to the integral [rad]
+    ctrl.reset(np.zeros(3))
+    x = np.array([phi, 0.0, 0.0])
+    us, integrals = [], []
+    for k in range(400):
+        res = ctrl.step(x, k * Ts)
+        us.append(res.u)
+        integrals.append(ctrl.integral)
+    us = np.array(us)
+    assert np.all(np.abs(us) <= u_max + TOL)
+    assert np.all(np.abs(np.diff(us, prepend=0.0)) <= problem.limits.command_step(Ts) + TOL)
+    assert us[-1] == pytest.approx(-u_max, abs=TOL)
+    # the integral stops at the value that just saturates the command
+    i_sat = (u_max - ctrl.kp * phi) / ctrl.ki
+    assert integrals[-1] == pytest.approx(i_sat, rel=1e-12)
+    first_sat = int(np.argmax(np.abs(us) >= u_max - TOL))
+    assert np.all(np.array(integrals[first_sat:]) == integrals[first_sat])
+    # without anti-windup the integral would be 400 Ts phi, 20x larger
+    assert integrals[-1] < 0.1 * 400 * Ts * phi
+    # a small roll of the other sign while still saturated (by the roll rate) unwinds at once
+    i_sat_value = ctrl.integral
+    x_back = np.array([-from_deg(0.5), from_deg(2.0), 0.0])
+    res = ctrl.step(x_back, 400 * Ts)
+    assert res.info["u_unlimited"] < -u_max and res.u == pytest.approx(-u_max, abs=TOL)
+    assert ctrl.integral == pytest.approx(i_sat_value + Ts * x_back[0], rel=1e-12)
+    # the roll goes away: the command leaves saturation as fast as the rate limit allows
+    i_end = ctrl.integral
+    after = [ctrl.step(np.zeros(3), (401 + k) * Ts).u for k in range(3)]
+    n_rate = int(np.ceil((u_max - ctrl.ki * i_end) / problem.limits.command_step(Ts)))
+    assert after[n_rate - 1] == pytest.approx(-ctrl.ki * i_end, rel=1e-12)
+    assert abs(after[-1]) < u_max - increment
+
+
+def test_pid_rate_limit_on_state_step(problem: ControlProblem) -> None:
+    ctrl = PID(problem, u_max=from_deg(15.0))
+    du = problem.limits.command_step(problem.Ts)  # 10 deg per sample
+    ctrl.reset(np.zeros(3))
+    x = np.array([0.0, from_deg(3.0), 0.0])  # a roll-rate step: kd p is far past 15 deg
+    us = [ctrl.step(x, k * problem.Ts).u for k in range(4)]
+    np.testing.assert_allclose(us, [-du, -from_deg(15.0), -from_deg(15.0), -from_deg(15.0)])
+    us.append(ctrl.step(-x, 4 * problem.Ts).u)  # reversal: again at most one du per sample
+    assert us[-1] == pytest.approx(-from_deg(15.0) + du, rel=1e-12)
+
+
+def test_pid_options_validated(problem: ControlProblem) -> None:
+    with pytest.raises(UnknownNameError, match="kd"):
+        PID(problem, kdd=1.0)
+    with pytest.raises(ParameterError):
+        PID(problem, kp=-1.0)
+    with pytest.raises(ParameterError):
+        PID(problem, u_max=0.0)
+    ctrl = PID(problem, kp=0.5, ki=0.0, kd=2.0)
+    assert (ctrl.kp, ctrl.ki, ctrl.kd) == (0.5, 0.0, 2.0)

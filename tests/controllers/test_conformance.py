@@ -1,0 +1,118 @@
+"""Every registered controller passes the public conformance check on both paper presets.
+
+A controller whose module cannot be imported or built fails here (it is not skipped): the
+registry must only list controllers that exist.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from finroll.controllers.base import ControllerBase, ControlProblem, StepResult
+from finroll.controllers.checker import check_controller
+from finroll.controllers.registry import REGISTRY, make_controller
+from finroll.plant.params import PRESETS, preset
+
+
+@pytest.mark.parametrize("preset_name", sorted(PRESETS))
+@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_registered_controller_conforms(name: str, preset_name: str) -> None:
+    problem = ControlProblem(preset(preset_name))
+    controller = make_controller(name, problem)
+    check_controller(controller, problem, n_steps=20, seed=0)
+
+
+# The checker itself: each broken controller must be caught, with the rule named. ------------
+class _Base(ControllerBase):
+    name = "probe"
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=0.0)
+
+
+class _TooLarge(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=self.problem.limits.alpha_sat + 1e-6)
+
+
+class _NotFloat(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=np.array([0.0]))  # type: ignore[arg-type]
+
+
+class _NaN(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=float("nan"))
+
+
+class _BadStatus(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=0.0, status="ok")  # type: ignore[arg-type]
+
+
+class _BadIterations(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=0.0, iterations=-1)
+
+
+class _NegativeSolverTime(_Base):
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=0.0, solver_time=-1e-3)
+
+
+class _Mutates(_Base):
+    def step(self, x: np.ndarray, t: float) -> StepResult:
+        x[0] = 0.0  # writes into the caller's array
+        return super().step(x, t)
+
+
+class _ForgetsOnReset(_Base):
+    """Keeps a running sum that ``reset`` does not clear."""
+
+    total = 0.0
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        self.total += 1e-3 * x[0]
+        return StepResult(u=float(np.clip(self.total, -0.1, 0.1)))
+
+
+class _NoWallTime:
+    name = "probe"
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        pass
+
+    def step(self, x: np.ndarray, t: float) -> StepResult:
+        return StepResult(u=0.0)  # wall_time left at 0
+
+
+class _NameNotStr(_Base):
+    name = 3  # type: ignore[assignment]
+
+
+@pytest.mark.parametrize(
+    ("cls", "message"),
+    [
+        (_TooLarge, "exceeds alpha_sat"),
+        (_NotFloat, "not a float"),
+        (_NaN, "not finite"),
+        (_BadStatus, "not a Status member"),
+        (_BadIterations, "iterations"),
+        (_NegativeSolverTime, "solver_time"),
+        (_Mutates, "mutated its input"),
+        (_ForgetsOnReset, "not deterministic after reset"),
+        (_NoWallTime, "wall_time"),
+        (_NameNotStr, "'name' must be a str"),
+    ],
+)
+def test_checker_catches_broken_controllers(cls: type, message: str) -> None:
+    problem = ControlProblem(preset("paper-printed"))
+    controller = cls(problem) if issubclass(cls, ControllerBase) else cls()
+    with pytest.raises(AssertionError, match=message):
+        check_controller(controller, problem)
+
+
+def test_checker_accepts_a_minimal_controller() -> None:
+    problem = ControlProblem(preset("paper-printed"))
+    check_controller(_Base(problem), problem)
