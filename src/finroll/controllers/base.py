@@ -181,7 +181,8 @@ class ControllerBase:
     ----------
     problem : ControlProblem
     u_prev : float
-        The command returned by the previous step [rad] (0 after ``reset``).
+        The command applied last [rad]: the previous step's, or after ``reset`` the command
+        that holds the initial fin angle, ``x0[2] / K_dc``.
     """
 
     name = "base"
@@ -191,8 +192,8 @@ class ControllerBase:
         self.u_prev = 0.0
 
     def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
-        """Clear internal state."""
-        self.u_prev = 0.0
+        """Clear internal state; the fin is taken to rest at its initial angle."""
+        self.u_prev = float(np.asarray(x0, dtype=float).reshape(3)[2]) / self.problem.params.K_dc
 
     def step(self, x: np.ndarray, t: float) -> StepResult:
         """Time ``_step`` on a private copy of ``x`` and remember the command."""
