@@ -1,0 +1,534 @@
+"""Scenarios: TOML files read into frozen dataclasses, SI inside.
+
+A scenario fixes everything a closed-loop run needs except the controller: the controller's
+model (a preset plus overrides), how the truth plant differs from it, the initial state, the
+sea, the measurement noise, and what the controller is allowed to know. The file format, with
+every key, its unit, range and default, is documented in ``docs/scenarios.md``; the schema
+below (the ``key`` metadata of each field) is the single source of those names and ranges.
+
+Degrees and knots exist only in the file keys that say so (``roll0_deg``, ``speed_kn``); the
+dataclasses hold SI values in radians. Unknown keys, wrong types and out-of-range values raise
+:class:`~finroll.errors.ScenarioError` naming the key path, e.g. ``sea.Hs_m``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from importlib.resources.abc import Traversable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from finroll.errors import FinrollError, ParameterError, ScenarioError, UnknownNameError
+from finroll.plant.params import PRESETS, ShipParams, preset
+from finroll.plant.waves import IrregularSea, RegularWave, sea_state
+from finroll.units import from_deg, kn_to_ms, ms_to_kn, to_deg
+
+if TYPE_CHECKING:
+    from finroll.controllers.base import ControlProblem
+
+__all__ = [
+    "AccessSpec",
+    "InitialSpec",
+    "NoiseSpec",
+    "PlantSpec",
+    "Scenario",
+    "SeaSpec",
+    "TruthSpec",
+    "build_sea",
+    "list_scenarios",
+    "load_scenario",
+    "scenario_from_dict",
+]
+
+_SI_OF = {"": float, "deg": from_deg, "deg/s": from_deg, "kn": kn_to_ms}
+_FILE_OF = {"": float, "deg": to_deg, "deg/s": to_deg, "kn": ms_to_kn}
+_REG, _SPEC, _BOTH = ("regular",), ("spectrum",), ("regular", "spectrum")
+_ALL = ("none", "regular", "spectrum")
+_WANT = {float: "a finite number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+# fmt: off
+def _key(key: str, default: Any, rng: str = "", unit: str = "", kind: type = float,
+         choices: tuple[str, ...] | None = None, seas: tuple[str, ...] | None = None) -> Any:
+    """A field with its file ``key``, file ``unit``, ``kind`` and range ``rng`` ("(0, 60]")."""
+    lo, hi = (float(v) for v in rng[1:-1].split(",")) if rng else (-math.inf, math.inf)
+    bounds = rng[0] + rng[-1] if rng else "[]"
+    return field(default=default, metadata={"key": key, "kind": kind, "unit": unit, "lo": lo,
+                 "hi": hi, "bounds": bounds, "choices": choices, "seas": seas})
+# fmt: on
+
+
+def _keyed(obj_or_cls: Any) -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(obj_or_cls) if "key" in f.metadata]
+
+
+def _path(section: str, key: str) -> str:
+    return f"{section}.{key}" if section else key
+
+
+def _check_type(path: str, value: Any, kind: type) -> Any:
+    """Return ``value`` as ``kind`` or raise ScenarioError (a bool is not a number)."""
+    number = isinstance(value, int | float | np.integer | np.floating)
+    if isinstance(value, bool | np.bool_):
+        if kind is bool:
+            return bool(value)
+    elif kind is float and number and math.isfinite(value):
+        return float(value)
+    elif kind is int and isinstance(value, int | np.integer):
+        return int(value)
+    elif kind is str and isinstance(value, str):
+        return value
+    raise ScenarioError(f"{path}: expected {_WANT[kind]}, got {type(value).__name__} {value!r}")
+
+
+def _validate(obj: Any, section: str) -> None:
+    """Type and range checks of every keyed field of a section (ranges in file units)."""
+    for f in _keyed(obj):
+        m, value = f.metadata, getattr(obj, f.name)
+        path = _path(section, m["key"])
+        if value is None:
+            if f.default is not None:
+                raise ScenarioError(f"{path}: a value is required")
+            continue
+        value = _check_type(path, value, m["kind"])
+        object.__setattr__(obj, f.name, value)
+        if m["choices"] is not None and value not in m["choices"]:
+            allowed = ", ".join(repr(c) for c in m["choices"])
+            raise ScenarioError(f"{path} = {value!r} is not allowed: must be one of {allowed}")
+        if m["kind"] in (float, int):
+            shown = _FILE_OF[m["unit"]](value) if m["kind"] is float else value
+            lo, hi, (lb, hb) = m["lo"], m["hi"], m["bounds"]
+            tol = 1e-12 * max(1.0, abs(shown))  # a unit conversion may add an ulp
+            ok_lo = shown > lo if lb == "(" else shown >= lo - tol
+            ok_hi = shown < hi if hb == ")" else shown <= hi + tol
+            if not (ok_lo and ok_hi):
+                rng = f"{lb}{lo:g}, {hi:g}{hb}"
+                raise ScenarioError(f"{path} = {shown!r} is out of range: must be in {rng}")
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """``[plant]``: the controller's model.
+
+    Attributes
+    ----------
+    preset : {"paper-printed", "paper-consistent"}
+        :func:`finroll.plant.params.preset` name.
+    speed : float or None
+        Ship speed [m/s] replacing the preset's (file ``speed_kn``); None keeps the preset's.
+    overrides : tuple of (str, value)
+        :class:`~finroll.plant.params.ShipParams` fields, SI, sorted by name (file table
+        ``overrides``; a mapping is accepted and normalised). Validated by ``ShipParams``.
+    """
+
+    preset: str = _key("preset", "paper-consistent", kind=str, choices=tuple(PRESETS))
+    speed: float | None = _key("speed_kn", None, "(0, 60]", "kn")
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        _validate(self, "plant")
+        items = dict(self.overrides).items()
+        for name, value in items:
+            path = f"plant.overrides.{name}"
+            if name in ("speed", "name"):
+                raise ScenarioError(f"{path}: not an override (use plant.speed_kn or name)")
+            if not isinstance(value, str):
+                _check_type(path, value, float)
+        object.__setattr__(self, "overrides", tuple(sorted(items)))
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """``[initial]``: true initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad]."""
+
+    roll0: float = _key("roll0_deg", 0.0, "[-90, 90]", "deg")
+    rate0: float = _key("rate0_deg_s", 0.0, "[-90, 90]", "deg/s")
+    fin0: float = _key("fin0_deg", 0.0, "[-90, 90]", "deg")
+
+    def __post_init__(self) -> None:
+        _validate(self, "initial")
+
+
+@dataclass(frozen=True)
+class SeaSpec:
+    """``[sea]``: the waves, SI. Files may only use the keys of their ``type``.
+
+    Attributes
+    ----------
+    type : {"none", "regular", "spectrum"}
+    period, slope_amplitude : float
+        Regular wave: period [s] (``omega = 2 pi / period``), slope amplitude alpha_max [rad].
+    heading : float
+        Wave heading [rad] (file: degrees): pi/2 beam sea, pi head sea, 0 following sea.
+    moment_model : {"paper", "froude-krylov"} or None
+        None: ``"paper"`` (eq. 12) for a regular wave, ``"froude-krylov"`` for a spectrum.
+    spectrum, Hs, Tp, gamma, sea_state : str, float, float, float, int
+        Irregular sea: "jonswap" or "ittc"; Hs [m] and Tp [s] (None: from ``sea_state``);
+        JONSWAP gamma [-]; WMO code 4-7 (Bales 1983 mean Hs, most probable Tp).
+    seed, n_components, omega_min, omega_max : int, int, float, float
+        Synthesis seed, number of components, frequency band [rad/s].
+    """
+
+    # fmt: off
+    type: str = _key("type", "none", kind=str, choices=_ALL)
+    period: float = _key("period_s", 15.0, "(0, 100]", seas=_REG)
+    slope_amplitude: float = _key("slope_amplitude_rad", 0.10, "[0, 0.5)", seas=_REG)
+    heading: float = _key("heading_deg", math.pi / 2, "[-360, 360]", "deg", seas=_BOTH)
+    moment_model: str | None = _key("moment_model", None, kind=str,
+                                    choices=("paper", "froude-krylov"), seas=_BOTH)
+    spectrum: str = _key("spectrum", "jonswap", kind=str, choices=("jonswap", "ittc"), seas=_SPEC)
+    Hs: float | None = _key("Hs_m", None, "[0, 20]", seas=_SPEC)
+    Tp: float | None = _key("Tp_s", None, "(0, 30]", seas=_SPEC)
+    gamma: float = _key("gamma", 3.3, "[1, 7]", seas=_SPEC)
+    sea_state: int | None = _key("sea_state", None, "[4, 7]", kind=int, seas=_SPEC)
+    seed: int = _key("seed", 0, "[0, inf)", kind=int, seas=_SPEC)
+    n_components: int = _key("n_components", 200, "[100, 10000]", kind=int, seas=_SPEC)
+    omega_min: float = _key("omega_min_rad_s", 0.2, "(0, 10]", seas=_SPEC)
+    omega_max: float = _key("omega_max_rad_s", 3.0, "(0, 10]", seas=_SPEC)
+    # fmt: on
+
+    def __post_init__(self) -> None:
+        _validate(self, "sea")
+        if self.type == "spectrum" and self.omega_min >= self.omega_max:
+            raise ScenarioError(
+                f"sea.omega_max_rad_s = {self.omega_max!r} must exceed sea.omega_min_rad_s"
+            )
+        for name in ("Hs_m", "Tp_s"):
+            if self.type == "spectrum" and getattr(self, name[:2]) is None and not self.sea_state:
+                raise ScenarioError(f"sea.{name}: required for a spectrum (or give sea.sea_state)")
+
+    @property
+    def significant_height(self) -> float:
+        """Hs [m]: ``Hs`` if given, else the mean Hs of ``sea_state``."""
+        return self.Hs if self.Hs is not None else sea_state(self.sea_state).Hs
+
+    @property
+    def peak_period(self) -> float:
+        """Tp [s]: ``Tp`` if given, else the most probable Tp of ``sea_state``."""
+        return self.Tp if self.Tp is not None else sea_state(self.sea_state).Tp
+
+    @property
+    def resolved_moment_model(self) -> str:
+        """The roll moment model used: ``moment_model`` or the type's default."""
+        if self.moment_model is not None:
+            return self.moment_model
+        return "paper" if self.type == "regular" else "froude-krylov"
+
+
+@dataclass(frozen=True)
+class TruthSpec:
+    """``[truth]``: relative changes of the truth plant against the controller's model [-].
+
+    The truth value is ``(1 + rel)`` times the model's: ``inertia_rel`` scales ``inertia``,
+    ``damping_rel`` scales ``kp`` and ``kpp``, ``GM_rel`` scales ``c1`` (``c3``, ``c5`` kept),
+    ``fin_lift_rel`` scales ``lift_slope``. Each in [-0.5, 0.5].
+    """
+
+    inertia_rel: float = _key("inertia_rel", 0.0, "[-0.5, 0.5]")
+    damping_rel: float = _key("damping_rel", 0.0, "[-0.5, 0.5]")
+    GM_rel: float = _key("GM_rel", 0.0, "[-0.5, 0.5]")
+    fin_lift_rel: float = _key("fin_lift_rel", 0.0, "[-0.5, 0.5]")
+
+    def __post_init__(self) -> None:
+        _validate(self, "truth")
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """``[noise]``: Gaussian noise on the measured phi [rad] and p [rad/s], seeded.
+
+    ``noise_seed`` (file key ``seed``) is named apart from the sea's ``seed``, so that
+    :meth:`Scenario.replace` can take either by name.
+    """
+
+    roll_std: float = _key("roll_std_deg", 0.0, "[0, 10]", "deg")
+    rate_std: float = _key("rate_std_deg_s", 0.0, "[0, 10]", "deg/s")
+    noise_seed: int = _key("seed", 0, "[0, inf)", kind=int)
+
+    def __post_init__(self) -> None:
+        _validate(self, "noise")
+
+
+@dataclass(frozen=True)
+class AccessSpec:
+    """``[controller]``: what a controller may know beyond its model (``preview``)."""
+
+    preview: bool = _key("preview", False, kind=bool)
+
+    def __post_init__(self) -> None:
+        _validate(self, "controller")
+
+
+# fmt: off
+_SECTIONS: dict[str, type] = {"plant": PlantSpec, "initial": InitialSpec, "sea": SeaSpec,
+                              "truth": TruthSpec, "noise": NoiseSpec, "controller": AccessSpec}
+
+
+def build_sea(sea: SeaSpec, speed: float) -> RegularWave | IrregularSea | None:
+    """The wave object of ``sea`` for a ship at ``speed`` [m/s]; None without waves."""
+    kw = {"heading": sea.heading, "speed": speed, "moment_model": sea.resolved_moment_model}
+    if sea.type == "regular":
+        return RegularWave(2.0 * math.pi / sea.period, sea.slope_amplitude, **kw)
+    if sea.type == "spectrum":
+        return IrregularSea(sea.significant_height, sea.peak_period, spectrum=sea.spectrum,
+                            gamma=sea.gamma, seed=sea.seed, n_components=sea.n_components,
+                            omega_min=sea.omega_min, omega_max=sea.omega_max, **kw)
+    return None
+# fmt: on
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete closed-loop scenario, SI. Build with :func:`load_scenario`.
+
+    Attributes
+    ----------
+    name, description : str
+    duration, Ts, transient : float
+        Run length [s] (a multiple of ``Ts``), sample time [s], and the time [s] from which
+        "after transient" statistics are taken (file ``duration_s``, ``Ts_s``, ``transient_s``).
+    plant, initial, sea, truth, noise, controller : the section dataclasses
+    source : str
+        Where the scenario came from (not compared).
+    """
+
+    name: str = _key("name", "custom", kind=str)
+    description: str = _key("description", "", kind=str)
+    duration: float = _key("duration_s", 200.0, "(0, 604800]")
+    Ts: float = _key("Ts_s", 0.5, "(0, 10]")
+    transient: float = _key("transient_s", 0.0, "[0, inf)")
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    initial: InitialSpec = field(default_factory=InitialSpec)
+    sea: SeaSpec = field(default_factory=SeaSpec)
+    truth: TruthSpec = field(default_factory=TruthSpec)
+    noise: NoiseSpec = field(default_factory=NoiseSpec)
+    controller: AccessSpec = field(default_factory=AccessSpec)
+    source: str = field(default="<dict>", compare=False)
+
+    def __post_init__(self) -> None:
+        _validate(self, "")
+        for sec, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, sec), cls):
+                raise ScenarioError(f"{sec}: expected a {cls.__name__}")
+        n = round(self.duration / self.Ts)
+        if n < 1 or abs(n * self.Ts - self.duration) > 1e-9 * self.duration:
+            raise ScenarioError(
+                f"duration_s = {self.duration!r} is not a multiple of Ts_s = {self.Ts!r}"
+            )
+        if self.transient >= self.duration:
+            raise ScenarioError(f"transient_s = {self.transient!r} must be < duration_s")
+        alpha_sat = self.truth_params().alpha_sat  # also validates the plant and the truth
+        if abs(self.initial.fin0) > alpha_sat * (1 + 1e-12):
+            raise ScenarioError(
+                f"initial.fin0_deg = {to_deg(self.initial.fin0)!r} exceeds the fin limit "
+                f"alpha_sat = {to_deg(alpha_sat):g} deg"
+            )
+
+    @property
+    def n_steps(self) -> int:
+        """Number of controller samples, ``duration / Ts``."""
+        return round(self.duration / self.Ts)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """True initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad], shape (3,), a copy."""
+        return np.array([self.initial.roll0, self.initial.rate0, self.initial.fin0])
+
+    def controller_params(self) -> ShipParams:
+        """The controller's model: preset, overrides and speed (SI)."""
+        kw = dict(self.plant.overrides)
+        if self.plant.speed is not None:
+            kw["speed"] = self.plant.speed
+        try:
+            return preset(self.plant.preset, **kw)
+        except (ParameterError, UnknownNameError) as exc:
+            name = getattr(exc, "field", None) or getattr(exc, "name", "")
+            path = "plant.speed_kn" if name == "speed" else f"plant.overrides.{name}"
+            raise ScenarioError(f"{path}: {exc}") from None
+
+    def truth_params(self) -> ShipParams:
+        """The truth plant: :meth:`controller_params` with the ``[truth]`` changes applied."""
+        p, tr = self.controller_params(), self.truth
+        changes = {
+            "inertia": p.inertia * (1 + tr.inertia_rel),
+            "kp": p.kp * (1 + tr.damping_rel),
+            "kpp": p.kpp * (1 + tr.damping_rel),
+            "c1": p.c1 * (1 + tr.GM_rel),
+            "lift_slope": p.lift_slope * (1 + tr.fin_lift_rel),
+        }
+        try:
+            return p.replace(**changes)
+        except FinrollError as exc:
+            raise ScenarioError(f"truth: {exc}") from None
+
+    def make_sea(self) -> RegularWave | IrregularSea | None:
+        """The sea, built with the truth's speed (None when ``sea.type = "none"``)."""
+        return build_sea(self.sea, self.truth_params().speed)
+
+    def wave_moment(self, t: np.ndarray) -> np.ndarray:
+        """Truth wave roll moment [N m] at times ``t`` [s] (zeros without waves)."""
+        return _Preview(self.make_sea(), self.truth_params(), 0.0).at(np.asarray(t, float))
+
+    def control_problem(self) -> ControlProblem:
+        """The controller's view: its model, ``Ts`` and, when ``controller.preview`` is
+        granted, ``preview(t, n)``: the truth wave moment [N m] at ``t + k Ts``, k < n."""
+        from finroll.controllers.base import ControlProblem  # casadi: imported on demand
+
+        preview = None
+        if self.controller.preview:
+            preview = _Preview(self.make_sea(), self.truth_params(), self.Ts)
+        return ControlProblem(self.controller_params(), Ts=self.Ts, preview=preview)
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A validated copy with changes (SI), for sweeps.
+
+        Keys are top-level fields (``duration``, ``Ts``, ``sea=SeaSpec(...)``) or section
+        fields, all names unique: ``seed`` (the sea's), ``Hs``, ``inertia_rel``, ``roll0``,
+        ``noise_seed``, ``preview``, ``overrides={"fin_lever": 12.0}``...
+        """
+        top = {f.name for f in dataclasses.fields(Scenario)}
+        owner = {f.name: s for s, c in _SECTIONS.items() for f in dataclasses.fields(c)}
+        direct: dict[str, Any] = {}
+        per_section: dict[str, dict[str, Any]] = {}
+        for key, value in changes.items():
+            if key in top:
+                direct[key] = value
+            elif key in owner:
+                per_section.setdefault(owner[key], {})[key] = value
+            else:
+                close = difflib.get_close_matches(key, [*top, *owner], 3)
+                raise ScenarioError(f"replace: unknown field {key!r}; did you mean {close}?")
+        for sec, ch in per_section.items():  # all changes of a section at once
+            direct[sec] = dataclasses.replace(direct.get(sec, getattr(self, sec)), **ch)
+        return dataclasses.replace(self, **direct)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a TOML-shaped dict in file units (:func:`scenario_from_dict`)."""
+        out = _emit(self)
+        for sec in _SECTIONS:
+            out[sec] = _emit(getattr(self, sec))
+        out["plant"]["overrides"] = dict(self.plant.overrides)
+        return out
+
+
+@dataclass(frozen=True)
+class _Preview:
+    """``preview(t, n)``: the truth wave moment [N m] at ``t + k Ts``, k = 0..n-1."""
+
+    sea: RegularWave | IrregularSea | None
+    ship: ShipParams
+    Ts: float
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        if self.sea is None:
+            return np.zeros(np.shape(t))
+        return np.asarray(self.sea.roll_moment(t, self.ship), dtype=float)
+
+    def __call__(self, t: float, n: int) -> np.ndarray:
+        return self.at(t + self.Ts * np.arange(n))
+
+
+def _emit(obj: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    sea_type = obj.type if isinstance(obj, SeaSpec) else None
+    for f in _keyed(obj):
+        m, value = f.metadata, getattr(obj, f.name)
+        if value is None or (m["seas"] is not None and sea_type not in m["seas"]):
+            continue
+        if m["unit"]:  # round away the ulp a unit conversion adds: 12 deg stays 12
+            value = float(f"{_FILE_OF[m['unit']](value):.15g}")
+        out[m["key"]] = value
+    return out
+
+
+def _parse(cls: type, raw: Any, section: str) -> dict[str, Any]:
+    """File keys of one section -> SI field values; unknown keys and bad types rejected."""
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"{section or 'scenario'}: expected a table, got {raw!r}")
+    fields = {f.metadata["key"]: f for f in _keyed(cls)}
+    where = ""
+    if cls is SeaSpec:
+        sea_type = _check_type("sea.type", raw.get("type", "none"), str)
+        if sea_type not in _ALL:
+            raise ScenarioError(f"sea.type = {sea_type!r} is not allowed: must be one of {_ALL}")
+        fields = {k: f for k, f in fields.items() if sea_type in (f.metadata["seas"] or _ALL)}
+        where = f" for sea.type = {sea_type!r}"
+    extra = {PlantSpec: {"overrides"}, Scenario: set(_SECTIONS)}.get(cls, set())
+    out: dict[str, Any] = {}
+    for key, value in raw.items():
+        path = _path(section, key)
+        if key in extra:
+            continue
+        if key not in fields:
+            known = sorted([*fields, *extra])
+            close = difflib.get_close_matches(key, known, 1)
+            hint = f" (did you mean {_path(section, close[0])!r}?)" if close else ""
+            raise ScenarioError(f"unknown key {path!r}{where}{hint}; known: {', '.join(known)}")
+        m = fields[key].metadata
+        value = _check_type(path, value, m["kind"])
+        out[fields[key].name] = _SI_OF[m["unit"]](value) if m["kind"] is float else value
+    if cls is PlantSpec and "overrides" in raw:
+        if not isinstance(raw["overrides"], Mapping):
+            raise ScenarioError("plant.overrides: expected a table of ShipParams fields")
+        out["overrides"] = tuple(raw["overrides"].items())
+    return out
+
+
+def scenario_from_dict(d: Mapping[str, Any], *, source: str = "<dict>") -> Scenario:
+    """Build a :class:`Scenario` from a TOML-shaped mapping (file keys and units)."""
+    kwargs = _parse(Scenario, d, "")
+    for sec, cls in _SECTIONS.items():
+        kwargs[sec] = cls(**_parse(cls, d.get(sec, {}), sec))
+    return Scenario(**kwargs, source=source)
+
+
+def _shipped(name: str) -> Traversable:
+    return resources.files("finroll") / "scenarios" / f"{name}.toml"
+
+
+def list_scenarios() -> list[str]:
+    """Names of the scenarios shipped with finroll (package data ``finroll/scenarios``)."""
+    folder = resources.files("finroll") / "scenarios"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
+    """Load a shipped scenario by name, or a ``.toml`` file by path (a Scenario passes).
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is not shipped (with "did you mean").
+    ScenarioError
+        For a malformed file: the message starts with the source and names the key path, or,
+        for a TOML syntax error, the line.
+    """
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    s = str(name_or_path)
+    if isinstance(name_or_path, Path) or s.endswith(".toml") or "/" in s or "\\" in s:
+        file: Traversable | Path = Path(s)
+        source, stem = s, Path(s).stem
+        if not file.is_file():
+            raise ScenarioError(f"{s}: no such scenario file")
+    else:
+        file, source, stem = _shipped(s), f"finroll:scenarios/{s}.toml", s
+        if not file.is_file():
+            raise UnknownNameError("scenario", s, list_scenarios())
+    try:
+        d = tomllib.loads(file.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+    d.setdefault("name", stem)
+    try:
+        return scenario_from_dict(d, source=source)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None

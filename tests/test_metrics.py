@@ -1,0 +1,177 @@
+"""Tests of finroll.metrics on hand-built results whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from finroll.controllers.base import Limits
+from finroll.errors import ParameterError, UnknownNameError
+from finroll.harness import SimResult
+from finroll.metrics import (
+    NORDFORSK,
+    compute_metrics,
+    motion_sickness_incidence,
+    nordforsk_pass,
+    timing_summary,
+)
+from finroll.units import G
+
+TS = 0.25  # s: 60 samples per 15 s period, so sin(w t) = 1 falls on a sample
+W = 2 * math.pi / 15.0  # rad/s
+LIMITS = Limits(alpha_sat=math.radians(20.0), slew=math.radians(20.0), alpha_stall=0.62)
+
+
+def make_result(phi, p=None, alpha_m=None, *, alpha_e=None, rate=None, status=None,
+                wall=None, error=None, transient=60.0, Ts=TS, name="hand"):  # fmt: skip
+    """A SimResult with the given sample series (n+1 samples, n steps)."""
+    m = phi.size
+    t = np.arange(m) * Ts
+    z = np.zeros(m)
+    x = np.column_stack([phi, z if p is None else p, z if alpha_m is None else alpha_m])
+    n = m - 1
+    return SimResult(
+        scenario=name, controller="hand", t=t, x=x, x_measured=x[:-1].copy(), u=np.zeros(n),
+        alpha_e=z if alpha_e is None else alpha_e, tau_d=z, fin_moment=z,
+        fin_rate_max=np.zeros(n) if rate is None else rate,
+        wall_time=np.full(n, 1e-3) if wall is None else wall, solver_time=np.full(n, np.nan),
+        iterations=np.full(n, np.nan),
+        status=np.array(["ok"] * n if status is None else status, dtype=str), info=[{}] * n,
+        error=error, Ts=Ts, limits=LIMITS, transient=transient,
+    )  # fmt: skip
+
+
+def sinusoid(amp_deg=5.0, periods=20):
+    """``phi = A sin(w t)`` over an integer number of periods, end sample excluded."""
+    t = np.arange(periods * 60) * TS
+    a = math.radians(amp_deg)
+    return a * np.sin(W * t), a * W * np.cos(W * t)
+
+
+def test_sinusoid_rms_significant_and_max():
+    phi, p = sinusoid(5.0)
+    m = compute_metrics(make_result(phi, p))
+    # integer periods of equally spaced samples: sum sin^2 = N / 2 exactly, mean 0
+    assert m["rms_roll_deg"] == pytest.approx(5.0 / math.sqrt(2), rel=1e-12)
+    assert m["rms_roll_ss_deg"] == pytest.approx(5.0 / math.sqrt(2), rel=1e-12)
+    assert m["significant_roll_deg"] == pytest.approx(2 * 5.0 / math.sqrt(2), rel=1e-12)
+    assert m["max_roll_deg"] == pytest.approx(5.0, rel=1e-12)
+    assert m["max_rate_deg_s"] == pytest.approx(5.0 * W, rel=1e-12)
+    assert math.isnan(m["roll_reduction_pct"])
+    assert m["error"] == 0.0 and m["failed_steps"] == 0.0
+    assert all(isinstance(v, float) for v in m.values())
+
+
+def test_transient_window():
+    phi, _ = sinusoid(5.0)
+    phi[:240] *= 3.0  # a large transient in the first 60 s (4 periods)
+    m = compute_metrics(make_result(phi))
+    assert m["rms_roll_ss_deg"] == pytest.approx(5.0 / math.sqrt(2), rel=1e-12)
+    assert m["max_roll_deg"] == pytest.approx(15.0, rel=1e-12)
+    # the whole run: 4 of 20 periods at 3 A -> rms^2 = (4 * 9 + 16) / 20 A^2 / 2
+    assert m["rms_roll_deg"] == pytest.approx(5.0 * math.sqrt(52 / 20 / 2), rel=1e-12)
+    # an explicit transient overrides the scenario's: from t = 0 the rms is the whole run's
+    assert compute_metrics(make_result(phi), transient=0.0)["rms_roll_ss_deg"] == pytest.approx(
+        m["rms_roll_deg"], rel=1e-12
+    )
+
+
+def test_roll_reduction_of_half_amplitude_is_50_percent():
+    phi, _ = sinusoid(5.0)
+    ref = make_result(phi)
+    ctrl = make_result(0.5 * phi)
+    m = compute_metrics(ctrl, reference=ref)
+    assert m["roll_reduction_pct"] == pytest.approx(50.0, rel=1e-12)
+    assert m["max_roll_reduction_pct"] == pytest.approx(50.0, rel=1e-12)
+    assert compute_metrics(ref, reference=ref)["roll_reduction_pct"] == 0.0
+    with pytest.raises(ValueError, match="same scenario"):
+        compute_metrics(ctrl, reference=make_result(phi, name="other"))
+
+
+def test_fin_usage_and_stall():
+    n1 = 400  # 401 samples, 100 s
+    alpha_m = np.zeros(n1 + 1)
+    alpha_m[:100] = LIMITS.alpha_sat  # 100 of 401 samples on the angle limit
+    alpha_m[100:110] = np.linspace(0.99 * LIMITS.alpha_sat, 0.0, 10)  # below the limit
+    alpha_e = np.zeros(n1 + 1)
+    alpha_e[:20] = 0.7  # 20 samples past stall
+    alpha_e[5] = 1.2 * LIMITS.alpha_stall
+    rate = np.zeros(n1)
+    rate[:40] = LIMITS.slew  # 40 of 400 steps at the rate limit
+    rate[40] = 0.5 * LIMITS.slew
+    status = ["ok"] * n1
+    status[3], status[7], status[9] = "infeasible", "failed", "inaccurate"
+    r = make_result(np.zeros(n1 + 1), alpha_m=alpha_m, alpha_e=alpha_e, rate=rate, status=status)
+    m = compute_metrics(r)
+    assert m["max_fin_deg"] == pytest.approx(20.0, rel=1e-12)
+    assert m["time_at_angle_limit_pct"] == pytest.approx(100 * 100 / 401, rel=1e-12)
+    assert m["time_at_rate_limit_pct"] == pytest.approx(10.0, rel=1e-12)
+    assert m["max_fin_rate_deg_s"] == pytest.approx(20.0, rel=1e-12)
+    assert m["max_alpha_e_over_stall"] == pytest.approx(1.2, rel=1e-12)
+    assert m["max_alpha_e_deg"] == pytest.approx(math.degrees(1.2 * 0.62), rel=1e-12)
+    assert m["stall_fraction"] == pytest.approx(20 / 401, rel=1e-12)
+    assert m["failed_steps"] == 2.0  # "inaccurate" is not a failure
+    assert m["rms_fin_deg"] == pytest.approx(
+        math.degrees(math.sqrt(np.sum(alpha_m**2) / 401)), rel=1e-12
+    )
+
+
+def test_rms_fin_rate_of_a_constant_ramp():
+    alpha_m = np.radians(2.0) * np.arange(41) * TS  # 2 deg/s
+    m = compute_metrics(make_result(np.zeros(41), alpha_m=alpha_m, transient=0.0))
+    assert m["rms_fin_rate_deg_s"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_error_flag():
+    phi, _ = sinusoid()
+    assert compute_metrics(make_result(phi, error="boom"))["error"] == 1.0
+
+
+def test_timing_summary_and_deadline_misses():
+    phi = np.zeros(101)
+    wall = np.arange(1, 101) * 1e-3  # 1 .. 100 ms
+    t = timing_summary(make_result(phi, wall=wall, Ts=0.05, transient=0.0))
+    assert t["step_wall_ms_p50"] == pytest.approx(50.5, rel=1e-12)
+    assert t["step_wall_ms_p95"] == pytest.approx(95.05, rel=1e-12)
+    assert t["step_wall_ms_max"] == pytest.approx(100.0, rel=1e-12)
+    assert t["deadline_misses"] == 50.0  # 51 .. 100 ms exceed Ts = 50 ms
+    assert t["deadline_miss_pct"] == pytest.approx(50.0)
+    assert math.isnan(t["solver_ms_p50"])
+
+
+def test_msi_against_a_hand_computation():
+    amp, y = 20.0, 20.0  # deg, m
+    phi, p = sinusoid(amp, periods=20)
+    r = make_result(phi, p, transient=60.0)  # window: 16 periods, 960 samples
+    out = motion_sickness_incidence(r, lateral_distance=y)
+    # central differences of p = A w cos(w t) give A w^2 sin(w t) sin(w h)/(w h); the mean
+    # of |sin| over 60 equally spaced samples per period is cot(pi/60)/30 (sum of sines)
+    a_w2 = y * math.radians(amp) * W**2
+    sinc = math.sin(W * TS) / (W * TS)
+    a_hand = a_w2 * sinc * (1 / math.tan(math.pi / 60)) / 30
+    # the last sample uses a one-sided difference; |its accel| < 0.21 A w^2 y here, so it
+    # moves the mean of 960 samples by less than 0.21 / (960 * 0.636) = 3.4e-4
+    assert out["accel_mean_abs_m_s2"] == pytest.approx(a_hand, rel=5e-4)
+    assert out["omega_mean_rad_s"] == pytest.approx(W, rel=1e-9)  # one periodogram bin
+    mu = -0.819 + 2.32 * math.log10(W) ** 2
+    z = (math.log10(a_hand / G) - mu) / 0.4
+    msi_hand = 100 * 0.5 * (1 + math.erf(z / math.sqrt(2)))
+    # d MSI / d ln a <= 100 phi(z) / (0.4 ln 10) < 44: a 5e-4 error in a gives < 0.03 points
+    assert out["msi_pct"] == pytest.approx(msi_hand, abs=0.03)
+    assert 1.0 < out["msi_pct"] < 20.0  # a mid-range value, where the check is sensitive
+    assert out["exposure_h"] == 2.0 and out["lateral_distance_m"] == y
+    with pytest.raises(ParameterError, match="exposure_h"):
+        motion_sickness_incidence(r, y, exposure_h=8.0)
+    assert motion_sickness_incidence(r, 0.0)["msi_pct"] == 0.0  # on the centreline
+
+
+def test_nordforsk_criteria():
+    assert NORDFORSK["merchant"].rms_roll_deg == 6.0
+    assert NORDFORSK["naval"].rms_roll_deg == 4.0
+    assert "NORDFORSK" in NORDFORSK["merchant"].source and "1987" in NORDFORSK["naval"].source
+    assert nordforsk_pass(5.9) and not nordforsk_pass(6.1)
+    assert nordforsk_pass(3.9, "naval") and not nordforsk_pass(4.1, "naval")
+    with pytest.raises(UnknownNameError, match="merchant"):
+        nordforsk_pass(1.0, "merchnt")
