@@ -63,6 +63,63 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_printer() -> Any:
+    """A stderr progress line per controller: ``name: 45 %``."""
+    last: dict[str, int] = {}
+    live = sys.stderr.isatty()  # in a log, only the line that says a controller is done
+
+    def show(name: str, done: int, total: int) -> None:
+        pct = int(100 * done / max(total, 1))
+        if (live or done >= total) and last.get(name) != pct // 10:
+            last[name] = pct // 10
+            end = "\n" if done >= total else "\r"
+            print(f"  {name:<14} {pct:3d} % of {total} steps", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _controller_list(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError("give at least one controller name")
+    return names
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run one controller on one scenario; print or write its metrics and timing as JSON."""
+    from finroll.comparison import run_comparison
+    from finroll.figures import plot_series
+
+    comparison = run_comparison(args.scenario, [args.controller], progress=_progress_printer())
+    run = comparison.runs[args.controller]
+    payload = {"scenario": comparison.scenario.name, **run.to_dict()}
+    _write_json(payload, args.json or "-")
+    if args.plot and run.result is not None:
+        import io
+
+        from finroll.io import atomic_write_bytes
+
+        fig = plot_series({"passive": comparison.reference, args.controller: run.result}, "roll")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        atomic_write_bytes(Path(args.plot), buf.getvalue())
+    return 0 if run.error is None else 1
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Run several controllers on one scenario and write the comparison report."""
+    from finroll.comparison import run_comparison
+    from finroll.report import write_comparison_report
+
+    comparison = run_comparison(args.scenario, args.controllers, progress=_progress_printer())
+    written = write_comparison_report(comparison, args.out)
+    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
+    for name, run in comparison.runs.items():
+        if run.error:
+            print(f"  {name}: {run.error}", file=sys.stderr)
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="finroll", description="Ship roll stabilisation with active fins."
@@ -83,6 +140,24 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("controllers", help="list the registered controllers")
     p.set_defaults(func=cmd_controllers)
 
+    p = sub.add_parser("run", help="run one controller on one scenario")
+    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
+    p.add_argument("--controller", required=True, help="registered controller name")
+    p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
+    p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
+    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
+    p.add_argument(
+        "--controllers",
+        required=True,
+        type=_controller_list,
+        help="comma-separated controller names, e.g. passive,pid,lqr",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.set_defaults(func=cmd_compare)
+
     return parser
 
 
@@ -95,6 +170,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (FinrollError, FileNotFoundError) as exc:
         print(f"finroll {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. piped into head
+        return 0
     except KeyboardInterrupt:
         print(f"finroll {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -1,0 +1,125 @@
+"""The comparison report: one scenario, several controllers, the same waves.
+
+``write_comparison_report`` writes ``report.md``, a self-contained ``report.html``,
+``metrics.csv``, ``results.json`` and the PNG figures (roll angle, roll rate, fin angle,
+effective angle of attack against the stall limit, wave moment, step-time distribution).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from finroll.comparison import Comparison
+from finroll.document import Document
+from finroll.figures import plot_series, plot_step_times, plot_wave_moment
+
+__all__ = ["SUMMARY_COLUMNS", "comparison_document", "results_json", "write_comparison_report"]
+
+#: (key, column title) of the summary table; keys from metrics or timing.
+SUMMARY_COLUMNS = [
+    ("max_roll_deg", "max roll [deg]"),
+    ("max_rate_deg_s", "max rate [deg/s]"),
+    ("rms_roll_deg", "RMS roll [deg]"),
+    ("rms_roll_ss_deg", "RMS roll after transient [deg]"),
+    ("roll_reduction_pct", "roll reduction [%]"),
+    ("max_fin_deg", "max fin [deg]"),
+    ("time_at_angle_limit_pct", "at fin limit [%]"),
+    ("time_at_rate_limit_pct", "at rate limit [%]"),
+    ("max_alpha_e_deg", "max alpha_e [deg]"),
+    ("stall_fraction", "stall share"),
+    ("failed_steps", "failed steps"),
+    ("step_wall_ms_p50", "step p50 [ms]"),
+    ("step_wall_ms_p95", "step p95 [ms]"),
+    ("solver_ms_p50", "solver p50 [ms]"),
+    ("deadline_misses", "deadline misses"),
+]
+
+
+def _value(run: Any, key: str) -> float:
+    return run.metrics.get(key, run.timing.get(key, math.nan))
+
+
+def summary_rows(comparison: Comparison) -> list[list[Any]]:
+    """One row per controller: name, then ``SUMMARY_COLUMNS`` values."""
+    return [
+        [name, *(_value(run, k) for k, _ in SUMMARY_COLUMNS)]
+        for name, run in comparison.runs.items()
+    ]
+
+
+def metrics_csv(comparison: Comparison) -> str:
+    """Every metric and timing figure per controller as CSV (units in the column names)."""
+    keys: list[str] = []
+    for run in comparison.runs.values():
+        for k in [*run.metrics, *run.timing]:
+            if k not in keys:
+                keys.append(k)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["scenario", "controller", *keys, "error"])
+    for name, run in comparison.runs.items():
+        writer.writerow(
+            [comparison.scenario.name, name, *(repr(_value(run, k)) for k in keys), run.error or ""]
+        )
+    return buf.getvalue()
+
+
+def results_json(comparison: Comparison) -> dict[str, Any]:
+    """``results.json``: the scenario, and per controller its metrics, timing and error."""
+    return {
+        "scenario": comparison.scenario.to_dict(),
+        "controllers": [run.to_dict() for run in comparison.runs.values()],
+    }
+
+
+def comparison_document(comparison: Comparison, title: str | None = None) -> Document:
+    """The comparison as a :class:`Document` (tables, figures, errors)."""
+    sc = comparison.scenario
+    doc = Document(title or f"finroll comparison: {sc.name}")
+    doc.paragraph(
+        f"{sc.description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
+        f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
+        "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves."
+    )
+    doc.heading("Summary")
+    doc.table(["controller", *(t for _, t in SUMMARY_COLUMNS)], summary_rows(comparison))
+    failed = {n: r.error for n, r in comparison.runs.items() if r.error}
+    if failed:
+        doc.heading("Failures")
+        doc.bullets([f"{n}: {e}" for n, e in failed.items()])
+    results = {n: r.result for n, r in comparison.runs.items() if r.result is not None}
+    if results:
+        doc.heading("Time series")
+        doc.figure(
+            "wave_moment.png",
+            plot_wave_moment(comparison.reference),
+            "Wave roll moment tau_d (identical for every controller).",
+        )
+        captions = {
+            "roll": "Roll angle.",
+            "roll_rate": "Roll rate.",
+            "fin": "Mechanical fin angle, with the fin angle limit.",
+            "alpha_e": "Effective angle of attack, with the stall limit.",
+        }
+        for what, caption in captions.items():
+            doc.figure(f"{what}.png", plot_series(results, what), caption)
+        doc.heading("Step time")
+        doc.figure(
+            "step_times.png",
+            plot_step_times(results, sc.Ts),
+            "Wall time of each controller step (harness clock) against the sample time.",
+        )
+    return doc
+
+
+def write_comparison_report(comparison: Comparison, out_dir: str | Path) -> list[Path]:
+    """Write the report, its data files and its figures into ``out_dir`` (atomically)."""
+    doc = comparison_document(comparison)
+    doc.attach("metrics.csv", metrics_csv(comparison))
+    doc.attach("results.json", json.dumps(results_json(comparison), indent=2) + "\n")
+    return doc.write(out_dir)
