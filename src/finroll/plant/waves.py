@@ -280,15 +280,38 @@ class RegularWave:
 
 
 def _sum_cos(t: ArrayLike, omega: np.ndarray, phase: np.ndarray, coef: np.ndarray) -> np.ndarray:
-    """``sum_i coef_i cos(omega_i t + phase_i)``, vectorised in chunks of t (bounded memory)."""
+    """``sum_i coef_i cos(omega_i t + phase_i)``, vectorised in chunks of t (bounded memory).
+
+    On a uniform time grid (what the harness asks for) each chunk of ``m`` samples starting at
+    ``t_c`` is ``Re(E @ (coef exp(i (omega t_c + phase))))`` with the fixed matrix
+    ``E = exp(i omega dt k)``, ``k < m``: one complex matrix-vector product per chunk instead of
+    ``m`` cosines per component. Every factor is computed directly (no recurrence), so it
+    agrees with the direct sum to rounding.
+    """
     t = np.asarray(t, dtype=float)
     flat = t.ravel()
     out = np.empty(flat.shape)
     rows = max(1, _CHUNK_ELEMENTS // max(1, omega.size))
+    if _is_uniform(flat) and flat.size > 2 * rows:
+        dt = flat[1] - flat[0]
+        base = np.exp(1j * np.multiply.outer(dt * np.arange(rows), omega))
+        for start in range(0, flat.size, rows):
+            m = min(rows, flat.size - start)
+            weights = coef * np.exp(1j * (omega * flat[start] + phase))
+            out[start : start + m] = (base[:m] @ weights).real
+        return out.reshape(t.shape)
     for start in range(0, flat.size, rows):
         tc = flat[start : start + rows]
         out[start : start + rows] = np.cos(np.multiply.outer(tc, omega) + phase) @ coef
     return out.reshape(t.shape)
+
+
+def _is_uniform(t: np.ndarray) -> bool:
+    """True for an increasing grid of constant step (to 1e-9 of the step)."""
+    if t.size < 3:
+        return False
+    step = np.diff(t)
+    return bool(step[0] > 0 and np.all(np.abs(step - step[0]) <= 1e-9 * step[0]))
 
 
 @dataclass(frozen=True)
