@@ -369,3 +369,13 @@ def test_spectrum_validation(call, field):
     with pytest.raises(ParameterError) as info:
         call()
     check_error(info, field)
+
+
+def test_uniform_grid_fast_path_equals_the_direct_sum():
+    sea = IrregularSea(Hs=5.0, Tp=12.4, seed=3)
+    t = np.arange(20_001) * 0.0125  # uniform: takes the matrix-vector path
+    direct = np.cos(np.multiply.outer(t, sea.omega_e_i) + sea.phase_i) @ sea.amplitude_i
+    assert np.max(np.abs(sea.elevation(t) - direct)) <= 1e-12 * np.max(np.abs(direct))
+    jittered = t + 1e-6 * np.sin(t)  # not uniform: the chunked-cosine path
+    direct_j = np.cos(np.multiply.outer(jittered, sea.omega_e_i) + sea.phase_i) @ sea.amplitude_i
+    assert np.max(np.abs(sea.elevation(jittered) - direct_j)) <= 1e-12 * np.max(np.abs(direct_j))
