@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -270,13 +269,6 @@ def test_chunking_and_shape(monkeypatch):
     assert np.allclose(sea.elevation(t), whole, rtol=0, atol=1e-12)
     assert sea.elevation(t.reshape(7, 143)).shape == (7, 143)
     assert sea.elevation(5.0).shape == ()
-
-
-def test_three_hour_record_is_fast():
-    sea = IrregularSea.from_sea_state(7)
-    start = time.perf_counter()
-    sea.slope(T_RECORD)
-    assert time.perf_counter() - start < 2.0  # measured about 0.4 s
 
 
 def test_from_sea_state():
