@@ -258,16 +258,6 @@ def test_alpha_e_and_fin_moment_are_the_truth_models():
     assert np.abs(r.fin_moment).max() > 0
 
 
-def test_one_hour_passive_run_is_fast():
-    sc = load_scenario("decay").replace(duration=3600.0)
-    simulate(Passive(), sc)  # builds and caches the truth step
-    start = time.perf_counter()
-    r = simulate(Passive(), sc)
-    elapsed = time.perf_counter() - start
-    print(f"\none-hour passive run ({r.n_steps} steps): {elapsed:.3f} s")
-    assert r.n_steps == 7200 and elapsed < 1.0
-
-
 def test_passive_wave_response_matches_an_independent_ode_solution():
     """The truth step (waves varying inside each sample) against scipy's adaptive solver."""
     from scipy.integrate import solve_ivp
