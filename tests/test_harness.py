@@ -134,7 +134,9 @@ def test_same_scenario_is_bit_identical_and_waves_are_shared():
     assert np.array_equal(d.tau_d, a.tau_d[:101])
     assert not np.allclose(c.x[:, 0], a.x[:, 0])  # ... while their motions differ
     # and the waves are the scenario's, independently evaluated
-    np.testing.assert_allclose(a.tau_d, sc.wave_moment(a.t), rtol=1e-12, atol=1e-6)
+    # same sea; the harness's fine-grid sum and the direct sum agree to rounding (1e-12 of max)
+    direct = sc.wave_moment(a.t)
+    np.testing.assert_allclose(a.tau_d, direct, rtol=0, atol=1e-12 * np.abs(direct).max())
     assert np.std(a.tau_d) > 0
 
 
