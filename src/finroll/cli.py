@@ -120,6 +120,60 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Time every controller interleaved in one process; print the table and the targets."""
+    from finroll.bench import check_targets, naive_factory, run_bench, time_passive_hour
+
+    names = args.controllers
+    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": naive_factory}
+    results = run_bench(
+        names,
+        args.scenario,
+        extra=extra,
+        steps=args.steps,
+        progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),
+    )
+    rows = [r.row() for r in results.values()]
+    speed = time_passive_hour()
+    targets = check_targets(results, speed)
+    keys = list(rows[0])
+    print("  ".join(f"{k:>12}" if i else f"{k:<14}" for i, k in enumerate(keys)))
+    for row in rows:
+        cells = [f"{row[k]:>12.4g}" if i else f"{row[k]:<14}" for i, k in enumerate(keys)]
+        print("  ".join(cells))
+    print()
+    for t in targets:
+        rel = ">=" if t.larger_is_better else "<="
+        print(
+            f"{'pass' if t.passed else 'MISS'}  {t.name}: {t.value:.4g} (target {rel} {t.bound:g})"
+        )
+    if args.json:
+        _write_json(
+            {
+                "scenario": str(args.scenario),
+                "rows": rows,
+                "targets": [{**t.__dict__, "passed": t.passed} for t in targets],
+            },
+            args.json,
+        )
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Reproduce the paper on three plants and write the explained report."""
+    import time
+
+    from finroll.reproduce import reproduce
+    from finroll.reproduce_report import write_reproduction
+
+    start = time.perf_counter()
+    rep = reproduce(progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
+    written = write_reproduction(rep, args.out)
+    took = time.perf_counter() - start
+    print(f"wrote {len(written)} files to {args.out}/ in {took:.0f} s (open report.html)")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="finroll", description="Ship roll stabilisation with active fins."
@@ -146,6 +200,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
     p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("reproduce", help="reproduce the paper, as printed and consistently")
+    p.add_argument("--out", default="reproduce-report", metavar="DIR", help="output folder")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("bench", help="per-step cost of controllers, interleaved, with targets")
+    p.add_argument(
+        "--controllers",
+        type=_controller_list,
+        default=None,
+        help="comma-separated names (default: all registered)",
+    )
+    p.add_argument("--scenario", default="paper", help="scenario giving the states")
+    p.add_argument("--steps", type=int, default=None, help="replay only this many steps")
+    p.add_argument("--json", metavar="FILE", help="table and targets as JSON ('-': stdout)")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")

@@ -1,0 +1,69 @@
+"""`finroll reproduce`: the report's prose carries this run's numbers; fin authority by hand."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from finroll.plant.params import preset
+from finroll.reproduce import CONTROLLERS, VARIANTS, fin_authority, reproduce
+from finroll.reproduce_report import reproduction_document, write_reproduction
+
+
+@pytest.fixture(scope="module")
+def rep():
+    return reproduce(duration=40.0)
+
+
+def test_fin_authority_by_hand():
+    p = preset("paper-printed")
+    tau0 = p.Ixx * (2 * math.pi / 15) ** 2 * 0.1
+    a = fin_authority(p, tau0)
+    m = (
+        1025
+        * p.speed**2
+        * 4.18
+        * 15
+        * 1.762
+        * math.radians(20)
+        / (1 + (math.radians(20) / 0.62) ** 8 / 7)
+    )
+    assert a["fin_moment_N_m"] == pytest.approx(m, rel=1e-12)
+    assert a["static_heel_deg"] == pytest.approx(math.degrees(m / (p.Delta * p.c1)), rel=1e-12)
+    assert a["reduction_bound_pct"] == pytest.approx(400 / math.pi * m / tau0, rel=1e-12)
+
+
+def test_every_plant_and_controller_ran(rep):
+    assert list(rep.comparisons) == list(VARIANTS)
+    for cmp in rep.comparisons.values():
+        assert list(cmp.runs) == list(CONTROLLERS)
+        for run in cmp.runs.values():
+            assert run.error is None, run.error
+
+
+def test_prose_numbers_come_from_this_run(rep):
+    doc = reproduction_document(rep)
+    text = doc.to_markdown()
+    for label, cmp in rep.comparisons.items():
+        for name in ("passive", "pid", "rmpc-lmi"):
+            m = cmp.runs[name].metrics
+            sentence = (
+                f"{label}, {name}: max roll {m['max_roll_deg']:.1f} deg and max rate "
+                f"{m['max_rate_deg_s']:.1f} deg/s"
+            )
+            assert sentence in text
+        bound = rep.authority[label]["reduction_bound_pct"]
+        assert f"to {bound:.1f} %" in text
+
+
+def test_report_files(tmp_path, rep):
+    written = {p.name for p in write_reproduction(rep, tmp_path)}
+    assert {"report.md", "report.html", "results.json", "metrics.csv"} <= written
+    html = (tmp_path / "report.html").read_text()
+    n_png = sum(1 for n in written if n.endswith(".png"))
+    assert html.count("data:image/png;base64,") == n_png >= 16
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert set(data["plants"]) == set(VARIANTS)
+    assert {f["item"] for f in data["consistency"]} >= {1, 3, 4, 5, 12}
