@@ -25,6 +25,16 @@ _LAZY = {
     "linearize": "finroll.plant.linearize",
     "lipschitz_bound": "finroll.plant.lipschitz",
     "consistency_report": "finroll.plant.consistency",
+    "ControlProblem": "finroll.controllers.base",
+    "make_controller": "finroll.controllers.registry",
+    "Scenario": "finroll.scenario",
+    "load_scenario": "finroll.scenario",
+    "SimResult": "finroll.harness",
+    "simulate": "finroll.harness",
+    "compute_metrics": "finroll.metrics",
+    "run_comparison": "finroll.comparison",
+    "feasibility_region": "finroll.analysis.feasibility",
+    "largest_feasible_w": "finroll.analysis.feasibility",
 }
 
 __all__ = ["__version__", *sorted(_LAZY)]
