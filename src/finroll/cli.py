@@ -217,6 +217,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="table and targets as JSON ('-': stdout)")
     p.set_defaults(func=cmd_bench)
 
+    from finroll.sweep_cli import add_sweep_command
+
+    add_sweep_command(sub)
+
     p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
     p.add_argument(

@@ -1,0 +1,224 @@
+"""Running a campaign: plan, skip what is stored, execute the rest, write table and summary.
+
+Output folder ``OUT``::
+
+    runs/            the incremental store (:mod:`finroll.sweep.store`), the resume state
+    results.parquet  one row per run of this config, in plan order (``.csv`` without pyarrow)
+    summary.csv  summary.md  summary.png
+    campaign.toml    a copy of the config that produced them (when read from a file)
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from finroll.errors import FinrollError, ScenarioError
+from finroll.sweep.backends import Backend, DaskBackend, ProcessBackend, SerialBackend
+from finroll.sweep.config import SweepConfig, load_sweep_config
+from finroll.sweep.plan import Run, group_tasks, plan_runs
+from finroll.sweep.progress import Progress
+from finroll.sweep.store import ResultStore, default_format, write_table
+from finroll.sweep.summary import write_summary
+from finroll.sweep.worker import failed_row, resolve_controller
+
+__all__ = ["CampaignReport", "preflight", "read_results", "run_campaign"]
+
+
+@dataclass(frozen=True)
+class CampaignReport:
+    """What a call of :func:`run_campaign` did.
+
+    Attributes
+    ----------
+    name : str
+    total : int
+        Runs in the campaign.
+    skipped : int
+        Runs already stored when it started (not run again).
+    ran : int
+        Runs executed by this call.
+    failed : int
+        Failed runs in the final table (from this call or earlier ones).
+    stale : int
+        Stored rows whose keys are not in this config (kept in ``runs/``, not in results).
+    elapsed_s : float [s]
+    backend : str
+    workers : int
+    results : Path
+        The results table.
+    summary : tuple of Path
+    """
+
+    name: str
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    stale: int
+    elapsed_s: float
+    backend: str
+    workers: int
+    results: Path
+    summary: tuple[Path, ...]
+
+    @property
+    def complete(self) -> bool:
+        """True when every run of the campaign is in the table."""
+        return self.skipped + self.ran >= self.total
+
+
+def preflight(runs: list[Run]) -> None:
+    """Build each controller once on the first scenario, here, before any work is sent.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``controllers.LABEL.options`` (or ``axes.controllers``) when a controller
+        rejects its options or needs a module that is not installed.
+    """
+    from finroll.controllers.registry import make_controller
+
+    seen: set[str] = set()
+    for run in runs:
+        entry = run.entry
+        if entry.label in seen:
+            continue
+        seen.add(entry.label)
+        where = f"controllers.{entry.label}.options" if entry.options else "axes.controllers"
+        try:
+            cls = resolve_controller(entry.controller)
+            make_controller(cls, run.scenario.control_problem(), **dict(entry.options))
+        except (FinrollError, TypeError, ImportError, AttributeError) as exc:
+            raise ScenarioError(f"{where}: controller {entry.label!r}: {exc}") from None
+
+
+def _backend(workers: int | None, scheduler: str | None, client: Any,
+             start_method: str | None) -> Backend:  # fmt: skip
+    if client is not None or scheduler is not None:
+        return DaskBackend(scheduler, client)
+    if workers == 0:
+        return SerialBackend()
+    return ProcessBackend(workers, start_method)
+
+
+def read_results(out: str | Path, config: SweepConfig | str | Path | None = None) -> list[dict]:
+    """The stored rows of ``OUT/runs``: of ``config`` in plan order, or all of them.
+
+    Read-only: works while a campaign is writing there (it sees the rows stored so far).
+    """
+    rows = ResultStore(Path(out) / "runs", readonly=True).rows()
+    if config is None:
+        return list(rows.values())
+    cfg = config if isinstance(config, SweepConfig) else load_sweep_config(config)
+    return [rows[r.key] for r in plan_runs(cfg) if r.key in rows]
+
+
+def run_campaign(
+    config: SweepConfig | str | Path,
+    out: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
+    fmt: str | None = None,
+    retry_failed: bool = False,
+    progress: bool = True,
+    batch_rows: int = 200,
+    start_method: str | None = None,
+    on_row: Callable[[dict[str, Any]], Any] | None = None,
+) -> CampaignReport:
+    """Run every run of ``config`` that ``out`` does not hold yet.
+
+    Parameters
+    ----------
+    config : SweepConfig or path
+        The campaign (a path is read with :func:`~finroll.sweep.config.load_sweep_config`).
+    out : path, optional
+        Output folder; default ``sweeps/<campaign name>``.
+    workers : int, optional
+        Local processes (default: all CPUs); 0 runs in this process.
+    scheduler : str, optional
+        Address of a running ``dask.distributed`` scheduler (needs ``finroll[cluster]``).
+    client : distributed.Client, optional
+        An existing Dask client (e.g. of a ``LocalCluster``); left open.
+    fmt : {"parquet", "csv"}, optional
+        Table format; default Parquet when pyarrow is installed, else CSV.
+    retry_failed : bool
+        Also run again the runs stored as failed (their new rows supersede the old).
+    progress : bool
+        Show the progress line on stderr.
+    batch_rows : int
+        Rows per part file of the store (each row is durable as soon as it finishes).
+    start_method : {"forkserver", "spawn"}, optional
+        Start method of the local pool.
+    on_row : callable, optional
+        Called with each row after it is stored (an exception stops the campaign; what
+        was stored stays).
+
+    Returns
+    -------
+    CampaignReport
+    """
+    t0 = time.perf_counter()
+    if not isinstance(config, SweepConfig):
+        config = load_sweep_config(config)
+    source = Path(config.source)
+    out = Path(out) if out is not None else Path("sweeps") / config.name
+    fmt = fmt or default_format()
+    runs = plan_runs(config)
+    keys = {r.key for r in runs}
+    be: Backend | None = None
+    with ResultStore(out / "runs", fmt, batch_rows) as store:
+        stored = store.rows()
+        todo = [r for r in runs if r.key not in stored
+                or (retry_failed and stored[r.key].get("status") != "ok")]  # fmt: skip
+        again = {r.key for r in todo}
+        n_failed = sum(1 for k in keys - again if stored.get(k, {}).get("status") == "failed")
+        if todo:
+            preflight(todo)
+            be = _backend(workers, scheduler, client, start_method)
+        bar = Progress(len(runs), len(runs) - len(todo), n_failed, enabled=progress and bool(todo))
+        try:
+            if be is not None:
+                _execute(be, todo, store, bar, on_row)
+        finally:
+            bar.close()
+            if isinstance(be, DaskBackend):
+                be.close()
+        stored = store.rows()
+    rows = [stored[r.key] for r in runs if r.key in stored]
+    results = write_table(out / f"results.{fmt}", rows, fmt) if rows else out / f"results.{fmt}"
+    summary = write_summary(rows, out, title=f"finroll sweep {config.name}") if rows else []
+    if source.is_file() and source.resolve() != (out / "campaign.toml").resolve():
+        shutil.copyfile(source, out / "campaign.toml")
+    return CampaignReport(
+        name=config.name, total=len(runs), skipped=len(runs) - len(todo), ran=len(todo),
+        failed=sum(1 for r in rows if r.get("status") != "ok"),
+        stale=sum(1 for k in stored if k not in keys), elapsed_s=time.perf_counter() - t0,
+        backend=be.name if be else "none", workers=be.workers if be else 0, results=results,
+        summary=tuple(summary),
+    )  # fmt: skip
+
+
+def _execute(be: Backend, todo: list[Run], store: ResultStore, bar: Progress,
+             on_row: Callable[[dict[str, Any]], Any] | None) -> None:  # fmt: skip
+    outcomes = be.results(group_tasks(todo))
+    try:
+        for task, outcome in outcomes:
+            if isinstance(outcome, BaseException):
+                message = f"{type(outcome).__name__}: {outcome}"
+                rows = [failed_row(r, message) for r in task.runs]
+            else:
+                rows = outcome
+            for row in rows:
+                store.append(row)
+                if on_row is not None:
+                    on_row(row)
+            bar.update(len(rows), failed=sum(1 for r in rows if r.get("status") != "ok"))
+    finally:
+        outcomes.close()  # type: ignore[attr-defined]

@@ -1,0 +1,379 @@
+"""Sweep configuration: a TOML file read into frozen dataclasses, validated at the boundary.
+
+The file format, with every key, its unit and range, is documented in ``docs/sweeps.md`` and
+``examples/sweep_small.toml``. Axis values stay in file units here (degrees, knots, metres,
+seconds) because they label the result rows; :mod:`finroll.sweep.plan` converts them to SI
+when it builds the scenarios. Unknown keys, wrong types, out-of-range and duplicate values
+raise :class:`~finroll.errors.ScenarioError` naming the key path, e.g. ``axes.seeds[2]``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from finroll.errors import FinrollError, ScenarioError
+from finroll.scenario import Scenario, load_scenario
+from finroll.units import from_deg, kn_to_ms, ms_to_kn, to_deg
+
+__all__ = [
+    "TRUTH_FIELDS",
+    "ControllerEntry",
+    "SweepConfig",
+    "UncertaintySpec",
+    "load_sweep_config",
+    "sweep_config_from_dict",
+]
+
+T = TypeVar("T")
+
+#: The ``[truth]`` fields an uncertainty sample perturbs, in draw order.
+TRUTH_FIELDS = ("inertia_rel", "damping_rel", "GM_rel", "fin_lift_rel")
+
+_SECTIONS = {"campaign", "axes", "controllers"}
+_CAMPAIGN = {"name", "base", "duration_s", "transient_s"}
+_AXES = {"sea_states", "Hs_m", "Tp_s", "headings_deg", "speeds_kn", "seeds", "controllers",
+         "uncertainty"}  # fmt: skip
+_UNCERTAINTY = {"samples", "seed", "include_nominal", *TRUTH_FIELDS}
+_ENTRY = {"controller", "options"}
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One value of the controller axis.
+
+    Attributes
+    ----------
+    label : str
+        The name rows carry (``controller`` column); a registry name or a
+        ``[controllers.LABEL]`` table of the config.
+    controller : str
+        Registry name, or an entry point ``"package.module:Class"`` of a class taking
+        ``(problem, **options)`` (importable on every worker).
+    options : tuple of (str, value)
+        Controller options, sorted by name (JSON-ready TOML values).
+    """
+
+    label: str
+    controller: str
+    options: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class UncertaintySpec:
+    """``[axes.uncertainty]``: samples of the truth plant around the base scenario's truth.
+
+    Sample ``i`` adds ``w * U(-1, 1)`` to each ``[truth]`` field, ``w`` its half-width [-],
+    drawn from ``numpy.random.default_rng([seed, i])`` in the order of :data:`TRUTH_FIELDS`
+    (so a sample does not change when the count or another half-width changes). With
+    ``include_nominal`` sample 0 is the base truth itself.
+
+    Attributes
+    ----------
+    samples : int
+        Number of truth samples, >= 1 (1: the base truth only).
+    seed : int
+        Seed of the draws, >= 0.
+    include_nominal : bool
+    half_widths : tuple of (str, float)
+        Half-width [-] of each field in :data:`TRUTH_FIELDS`.
+    """
+
+    samples: int = 1
+    seed: int = 0
+    include_nominal: bool = True
+    half_widths: tuple[tuple[str, float], ...] = tuple((f, 0.0) for f in TRUTH_FIELDS)
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A campaign: a base scenario and the axes whose product is the set of runs.
+
+    Axis values are in file units; an absent axis holds the base scenario's single value.
+
+    Attributes
+    ----------
+    name : str
+        Campaign name (default: the config file's stem).
+    base : Scenario
+        The base scenario, with ``campaign.duration_s`` / ``transient_s`` applied.
+    sea_states : tuple of int or None
+        WMO codes 4-7 (Bales 1983 mean Hs); None: the Hs axis is ``Hs_m``.
+    Hs_m : tuple of float or None
+        Significant wave heights [m]; None with ``sea_states`` given; ``(None,)`` when the
+        base sea is not a spectrum (its sea is then used as it is).
+    Tp_s : tuple of float
+        Peak periods [s]; ``(None,)`` keeps each sea state's most probable Tp.
+    headings_deg : tuple of float
+        Wave headings [deg] (90 beam sea, 180 head sea).
+    speeds_kn : tuple of float
+        Ship speeds [kn].
+    seeds : tuple of int
+        Wave synthesis seeds.
+    controllers : tuple of ControllerEntry
+    uncertainty : UncertaintySpec
+    source : str
+        Where the config came from.
+    """
+
+    name: str
+    base: Scenario
+    sea_states: tuple[int, ...] | None
+    Hs_m: tuple[float, ...] | None
+    Tp_s: tuple[float | None, ...]
+    headings_deg: tuple[float, ...]
+    speeds_kn: tuple[float, ...]
+    seeds: tuple[int, ...]
+    controllers: tuple[ControllerEntry, ...]
+    uncertainty: UncertaintySpec = field(default_factory=UncertaintySpec)
+    source: str = field(default="<dict>", compare=False)
+
+
+# Checkers ----------------------------------------------------------------------------------------
+def _table(raw: Any, path: str, allowed: set[str]) -> Mapping[str, Any]:
+    """``raw`` as a table whose keys are all in ``allowed`` (did-you-mean otherwise)."""
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"{path}: expected a table, got {type(raw).__name__} {raw!r}")
+    for key in raw:
+        if key not in allowed:
+            full = f"{path}.{key}" if path else key
+            close = difflib.get_close_matches(key, sorted(allowed), 1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            known = ", ".join(sorted(allowed))
+            raise ScenarioError(f"unknown key {full!r}{hint}; known: {known}")
+    return raw
+
+
+def _number(value: Any, path: str, lo: float, hi: float, open_lo: bool = False) -> float:
+    """A finite float in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``); a bool is no number."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ScenarioError(f"{path}: expected a finite number, got {type(value).__name__} "
+                            f"{value!r}")  # fmt: skip
+    if (value <= lo if open_lo else value < lo) or value > hi:
+        rng = f"{'(' if open_lo else '['}{lo:g}, {hi:g}]"
+        raise ScenarioError(f"{path} = {value!r} is out of range: must be in {rng}")
+    return float(value)
+
+
+def _integer(value: Any, path: str, lo: int, hi: float = math.inf) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(f"{path}: expected an integer, got {type(value).__name__} {value!r}")
+    if not lo <= value <= hi:
+        raise ScenarioError(f"{path} = {value!r} is out of range: must be in [{lo}, {hi:g}]")
+    return value
+
+
+def _string(value: Any, path: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ScenarioError(f"{path}: expected a non-empty string, got {value!r}")
+    return value
+
+
+def _axis(raw: Mapping[str, Any], key: str, item: Callable[[Any, str], T]) -> tuple[T, ...] | None:
+    """The non-empty list ``axes.<key>`` with each item checked, duplicates rejected."""
+    if key not in raw:
+        return None
+    path, value = f"axes.{key}", raw[key]
+    if key == "seeds" and isinstance(value, Mapping):  # {start = 1, count = 5}
+        rng = _table(value, path, {"start", "count"})
+        if "count" not in rng:
+            raise ScenarioError(f"{path}.count: required in a seed range")
+        start = _integer(rng.get("start", 0), f"{path}.start", 0)
+        value = list(range(start, start + _integer(rng["count"], f"{path}.count", 1)))
+    if not isinstance(value, list) or not value:
+        raise ScenarioError(f"{path}: expected a non-empty list, got {value!r}")
+    out = tuple(item(v, f"{path}[{i}]") for i, v in enumerate(value))
+    for i, v in enumerate(out):
+        if v in out[:i]:
+            raise ScenarioError(f"{path}[{i}] = {value[i]!r} is a duplicate: runs would repeat")
+    return out
+
+
+def _scenario_check(base: Scenario, path: str, **changes: Any) -> None:
+    """Let the scenario's own validation judge an axis value; relabel its error."""
+    try:
+        base.replace(**changes)
+    except FinrollError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+
+
+# Sections ----------------------------------------------------------------------------------------
+def _base(raw: Mapping[str, Any], here: Path | None) -> Scenario:
+    camp = _table(raw.get("campaign", {}), "campaign", _CAMPAIGN)
+    if "base" not in camp:
+        raise ScenarioError("campaign.base: required (a scenario name such as 'ss5', or a path)")
+    name = _string(camp["base"], "campaign.base")
+    looks_like_path = name.endswith(".toml") or "/" in name or "\\" in name
+    if looks_like_path and here is not None and not Path(name).is_absolute():
+        name = str(here / name)
+    try:
+        base = load_scenario(name)
+    except FinrollError as exc:
+        raise ScenarioError(f"campaign.base: {exc}") from None
+    changes = {}
+    for key, attr in (("duration_s", "duration"), ("transient_s", "transient")):
+        if key in camp:
+            changes[attr] = _number(camp[key], f"campaign.{key}", 0.0, 604800.0, key[0] == "d")
+    try:
+        return base.replace(**changes)
+    except FinrollError as exc:
+        raise ScenarioError(f"campaign: {exc}") from None
+
+
+def _sea_axes(axes: Mapping[str, Any], base: Scenario) -> tuple[Any, Any, Any]:
+    codes = _axis(axes, "sea_states", lambda v, p: _integer(v, p, 4, 7))
+    hs = _axis(axes, "Hs_m", lambda v, p: _number(v, p, 0.0, 20.0, open_lo=True))
+    tp = _axis(axes, "Tp_s", lambda v, p: _number(v, p, 0.0, 30.0, open_lo=True))
+    if codes is not None and hs is not None:
+        raise ScenarioError("axes.Hs_m: cannot be combined with axes.sea_states (a code sets Hs)")
+    for key in ("sea_states", "Hs_m", "Tp_s", "seeds"):
+        if key in axes and base.sea.type != "spectrum":
+            raise ScenarioError(f"axes.{key}: needs a base scenario with sea.type = 'spectrum' "
+                                f"(campaign.base has {base.sea.type!r})")  # fmt: skip
+    if codes is None and hs is None:
+        if base.sea.type == "spectrum" and base.sea.Hs is None:  # the base names a sea state
+            codes = (base.sea.sea_state,)
+        else:
+            hs = (base.sea.Hs,) if base.sea.type == "spectrum" else (None,)
+    if tp is None:
+        keep = codes is not None or base.sea.type != "spectrum"
+        tp = (None,) if keep else (base.sea.peak_period,)
+    for key in ("Hs_m", "Tp_s"):
+        for i, v in enumerate(axes.get(key, ())):
+            _scenario_check(base, f"axes.{key}[{i}]", **{key[:2]: float(v)})
+    return codes, hs, tp
+
+
+def _uncertainty(raw: Any, base: Scenario) -> UncertaintySpec:
+    path = "axes.uncertainty"
+    unc = _table(raw, path, _UNCERTAINTY)
+    samples = _integer(unc.get("samples", 1), f"{path}.samples", 1, 100000)
+    seed = _integer(unc.get("seed", 0), f"{path}.seed", 0)
+    nominal = unc.get("include_nominal", True)
+    if not isinstance(nominal, bool):
+        raise ScenarioError(f"{path}.include_nominal: expected true or false, got {nominal!r}")
+    widths = []
+    for name in TRUTH_FIELDS:
+        w = _number(unc.get(name, 0.0), f"{path}.{name}", 0.0, 0.5)
+        centre = getattr(base.truth, name)
+        if w and not (-0.5 <= centre - w and centre + w <= 0.5):
+            raise ScenarioError(f"{path}.{name} = {w!r}: the base truth {centre:g} +- {w:g} "
+                                f"leaves [-0.5, 0.5]")  # fmt: skip
+        widths.append((name, w))
+    if samples > 1 and not any(w for _, w in widths):
+        raise ScenarioError(f"{path}.samples = {samples}: needs a nonzero half-width "
+                            f"({', '.join(TRUTH_FIELDS)}), or the samples repeat")  # fmt: skip
+    return UncertaintySpec(samples, seed, nominal, tuple(widths))
+
+
+def _json_ready(value: Any, path: str) -> Any:
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{path}: {value!r} is not a plain TOML value (number, string, "
+                            f"bool, list, table)") from None  # fmt: skip
+    return value
+
+
+def _controllers(axes: Mapping[str, Any], tables: Any) -> tuple[ControllerEntry, ...]:
+    from finroll.controllers.registry import REGISTRY
+
+    labels = _axis(axes, "controllers", _string)
+    if labels is None:
+        raise ScenarioError("axes.controllers: required (e.g. ['passive', 'pid', 'lqr'])")
+    if not isinstance(tables, Mapping):
+        raise ScenarioError(f"controllers: expected a table of [controllers.LABEL], got {tables!r}")
+    for label in tables:
+        if label not in labels:
+            raise ScenarioError(f"controllers.{label}: not listed in axes.controllers {labels}")
+    entries = []
+    for i, label in enumerate(labels):
+        path = f"controllers.{label}"
+        table = _table(tables.get(label, {}), path, _ENTRY)
+        name = _string(table.get("controller", label), f"{path}.controller")
+        if ":" in name:  # an entry point "package.module:Class", imported by the workers
+            module, _, attr = name.partition(":")
+            if not (module and attr.isidentifier()):
+                raise ScenarioError(f"{path}.controller = {name!r}: expected 'module:Class'")
+        elif name not in REGISTRY:
+            close = difflib.get_close_matches(name, sorted(REGISTRY), 1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            where = f"{path}.controller" if "controller" in table else f"axes.controllers[{i}]"
+            raise ScenarioError(f"{where}: unknown controller {name!r}{hint} "
+                                f"(known: {', '.join(sorted(REGISTRY))})")  # fmt: skip
+        options = table.get("options", {})
+        if not isinstance(options, Mapping):
+            raise ScenarioError(f"{path}.options: expected a table, got {options!r}")
+        items = ((k, _json_ready(v, f"{path}.options.{k}")) for k, v in options.items())
+        entries.append(ControllerEntry(label, name, tuple(sorted(items))))
+    return tuple(entries)
+
+
+def sweep_config_from_dict(
+    raw: Mapping[str, Any], *, source: str = "<dict>", here: Path | None = None
+) -> SweepConfig:
+    """Build a :class:`SweepConfig` from a TOML-shaped mapping.
+
+    Parameters
+    ----------
+    raw : mapping
+        Sections ``campaign``, ``axes`` and ``controllers`` (see ``docs/sweeps.md``).
+    source : str
+        Shown in error messages and kept on the config.
+    here : Path, optional
+        Folder against which a relative ``campaign.base`` path resolves.
+    """
+    _table(raw, "", _SECTIONS)
+    base = _base(raw, here)
+    axes = _table(raw.get("axes", {}), "axes", _AXES)
+    codes, hs, tp = _sea_axes(axes, base)
+    headings = _axis(axes, "headings_deg", lambda v, p: _number(v, p, -360.0, 360.0))
+    if headings is not None and base.sea.type == "none":
+        raise ScenarioError("axes.headings_deg: the base scenario has no waves (sea.type = 'none')")
+    for i, v in enumerate(headings or ()):
+        _scenario_check(base, f"axes.headings_deg[{i}]", heading=from_deg(v))
+    speeds = _axis(axes, "speeds_kn", lambda v, p: _number(v, p, 0.0, 60.0, open_lo=True))
+    for i, v in enumerate(speeds or ()):
+        _scenario_check(base, f"axes.speeds_kn[{i}]", speed=kn_to_ms(v))
+    seeds = _axis(axes, "seeds", lambda v, p: _integer(v, p, 0))
+    name = raw.get("campaign", {}).get("name", Path(source).stem if here else "campaign")
+    return SweepConfig(
+        name=_string(name, "campaign.name"),
+        base=base,
+        sea_states=codes,
+        Hs_m=hs,
+        Tp_s=tp,
+        headings_deg=headings or (float(f"{to_deg(base.sea.heading):.15g}"),),
+        speeds_kn=speeds or (float(f"{ms_to_kn(base.controller_params().speed):.15g}"),),
+        seeds=seeds or (base.sea.seed,),
+        controllers=_controllers(axes, raw.get("controllers", {})),
+        uncertainty=_uncertainty(axes.get("uncertainty", {}), base),
+        source=source,
+    )
+
+
+def load_sweep_config(path: str | Path) -> SweepConfig:
+    """Read a sweep config file.
+
+    Raises
+    ------
+    ScenarioError
+        The message starts with the file and names the key path (or the TOML syntax line).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such sweep config file")
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: TOML syntax error: {exc}") from None
+    try:
+        return sweep_config_from_dict(raw, source=str(path), here=path.parent)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None

@@ -1,0 +1,157 @@
+"""The campaign as a list of runs: the product of the axes, each run with a stable key.
+
+A run is one controller on one scenario. Its key is ``LABEL-HASH``, where ``HASH`` is the first
+16 hex digits of the SHA-256 of a canonical JSON text holding the complete scenario (file
+units, name and description left out), the registry name and options of the controller, and
+the axis values that label the row. The same config therefore gives the same keys in every
+process and on every machine, and any change that changes a run (a duration, a preset, an
+option) changes its key, so a resumed campaign never mixes results of different settings.
+
+Runs that share a scenario form a :class:`Task`: one passive reference is simulated per task
+and every controller of the task is compared with it on the same waves.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import product
+from typing import Any
+
+import numpy as np
+
+from finroll.scenario import Scenario
+from finroll.sweep.config import TRUTH_FIELDS, ControllerEntry, SweepConfig, UncertaintySpec
+from finroll.units import from_deg, kn_to_ms
+
+__all__ = ["KEY_COLUMNS", "Run", "Task", "group_tasks", "plan_runs", "truth_samples"]
+
+#: Version of the key material; bump it when the meaning of a key changes.
+KEY_VERSION = 1
+
+#: The columns that identify a run in the results table, in order.
+KEY_COLUMNS = ("key", "point", "controller", "controller_name", "sea_state", "Hs_m", "Tp_s",
+               "heading_deg", "speed_kn", "seed", "uncertainty", *TRUTH_FIELDS)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Run:
+    """One row of the campaign.
+
+    Attributes
+    ----------
+    key : str
+        Stable run key, ``LABEL-HASH``.
+    point : str
+        Hash of the scenario alone (runs of one point share waves and passive reference).
+    entry : ControllerEntry
+    scenario : Scenario
+        The complete scenario of the run (SI).
+    labels : tuple of (str, value)
+        The row's key columns (file units: m, s, deg, kn), :data:`KEY_COLUMNS` order.
+    """
+
+    key: str
+    point: str
+    entry: ControllerEntry
+    scenario: Scenario
+    labels: tuple[tuple[str, Any], ...]
+
+
+@dataclass(frozen=True)
+class Task:
+    """The unit of work sent to a worker: one scenario, one or more controllers."""
+
+    point: str
+    scenario: Scenario
+    runs: tuple[Run, ...]
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return tuple(r.key for r in self.runs)
+
+
+def _digest(material: Any) -> str:
+    text = json.dumps(material, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def truth_samples(spec: UncertaintySpec, centre: dict[str, float]) -> list[dict[str, float]]:
+    """The ``[truth]`` values of every uncertainty sample [-].
+
+    Parameters
+    ----------
+    spec : UncertaintySpec
+    centre : dict of str to float
+        The base scenario's truth fields (:data:`TRUTH_FIELDS`).
+    """
+    widths = dict(spec.half_widths)
+    out = []
+    for i in range(spec.samples):
+        if i == 0 and spec.include_nominal:
+            draw = np.zeros(len(TRUTH_FIELDS))
+        else:
+            draw = np.random.default_rng([spec.seed, i]).uniform(-1.0, 1.0, len(TRUTH_FIELDS))
+        out.append({
+            f: float(np.clip(centre[f] + widths[f] * d, -0.5, 0.5))
+            for f, d in zip(TRUTH_FIELDS, draw, strict=True)
+        })  # fmt: skip
+    return out
+
+
+def _sea_changes(cfg: SweepConfig, code: int | None, hs: float | None, tp: float | None) -> dict:
+    if cfg.base.sea.type != "spectrum":
+        return {}
+    if code is not None:
+        return {"sea_state": code, "Hs": None, "Tp": tp}
+    return {"sea_state": None, "Hs": hs, "Tp": tp}
+
+
+def plan_runs(cfg: SweepConfig) -> list[Run]:
+    """Every run of the campaign, in a fixed order (sea, heading, speed, seed, truth, ctrl).
+
+    Returns
+    -------
+    list of Run
+        ``len = n_sea * n_headings * n_speeds * n_seeds * n_samples * n_controllers``.
+    """
+    base = cfg.base
+    seas = [(c, None) for c in cfg.sea_states] if cfg.sea_states is not None else [
+        (None, h) for h in cfg.Hs_m or (None,)
+    ]  # fmt: skip
+    truths = truth_samples(cfg.uncertainty, {f: getattr(base.truth, f) for f in TRUTH_FIELDS})
+    runs: list[Run] = []
+    axes = product(seas, cfg.Tp_s, cfg.headings_deg, cfg.speeds_kn, cfg.seeds, enumerate(truths))
+    for (code, hs), tp, heading, speed, seed, (u, truth) in axes:
+        changes = _sea_changes(cfg, code, hs, tp)
+        if base.sea.type == "spectrum":
+            changes["seed"] = seed
+        if base.sea.type != "none":
+            changes["heading"] = from_deg(heading)
+        sc = base.replace(speed=kn_to_ms(speed), **changes, **truth)
+        if sc.sea.type == "spectrum":
+            hs, tp = sc.sea.significant_height, sc.sea.peak_period
+        scenario_dict = sc.to_dict()
+        for drop in ("name", "description"):
+            scenario_dict.pop(drop)
+        point = _digest({"v": KEY_VERSION, "scenario": scenario_dict})
+        common = {"sea_state": code, "Hs_m": hs, "Tp_s": tp, "heading_deg": heading,
+                  "speed_kn": speed, "seed": seed, "uncertainty": u, **truth}  # fmt: skip
+        for entry in cfg.controllers:
+            material = {"v": KEY_VERSION, "scenario": scenario_dict, "labels": common,
+                        "controller": entry.controller, "options": dict(entry.options)}  # fmt: skip
+            key = f"{entry.label}-{_digest(material)}"
+            labels = {"key": key, "point": point, "controller": entry.label,
+                      "controller_name": entry.controller, **common}  # fmt: skip
+            runs.append(Run(key, point, entry, sc, tuple((c, labels[c]) for c in KEY_COLUMNS)))
+    return runs
+
+
+def group_tasks(runs: Sequence[Run]) -> list[Task]:
+    """Group runs by scenario point, in first-seen order."""
+    groups: dict[str, list[Run]] = {}
+    for r in runs:
+        groups.setdefault(r.point, []).append(r)
+    return [Task(p, rs[0].scenario, tuple(rs)) for p, rs in groups.items()]

@@ -1,0 +1,109 @@
+"""What a worker does with a task: the passive reference, then each controller, one row each.
+
+Roll reduction needs the passive run on the same waves. It is computed inside the task, on the
+same :class:`~finroll.scenario.Scenario` instance as the controllers, rather than as a
+separate row joined afterwards: a row is then complete the moment it is written (a resumed or
+partly failed campaign never has a roll reduction waiting for a missing passive row), and
+the reference is simulated once per scenario point because the planner groups every
+controller of a point into one task. A passive run costs about as much as a PID run (the
+truth integration dominates), so the duplicate reference that a resume may recompute is cheap.
+
+Exceptions never leave :func:`execute_task`: a failing run becomes a row with ``status =
+"failed"`` and its error text, and the other runs of the task go on.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+import traceback
+from typing import Any
+
+from finroll.sweep.plan import Run, Task
+
+__all__ = ["PRELOAD", "execute_task", "failed_row", "resolve_controller"]
+
+#: Modules a forkserver imports once, so that every worker starts warm.
+PRELOAD = ("finroll.harness", "finroll.metrics", "finroll.controllers.registry",
+           "finroll.controllers.baselines", "finroll.sweep.worker")  # fmt: skip
+
+
+def resolve_controller(name: str) -> str | type:
+    """A registry name as it is, an entry point ``"module:Class"`` as the class."""
+    if ":" not in name:
+        return name
+    import importlib
+
+    module, _, attr = name.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def _worker_id() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def failed_row(run: Run, message: str) -> dict[str, Any]:
+    """The row of a run that produced no metrics."""
+    return {**dict(run.labels), "status": "failed", "error_message": message,
+            "run_wall_s": float("nan"), "worker": _worker_id()}  # fmt: skip
+
+
+def _describe(exc: BaseException) -> str:
+    last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
+    where = f" ({last[0].filename.rsplit(os.sep, 1)[-1]}:{last[0].lineno})" if last else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def execute_task(task: Task) -> list[dict[str, Any]]:
+    """Simulate every run of ``task`` and return one row per run (same order).
+
+    Parameters
+    ----------
+    task : Task
+
+    Returns
+    -------
+    list of dict
+        Key columns, ``status`` ("ok" or "failed"), ``error_message`` ("" when ok), the
+        metrics of :func:`~finroll.metrics.compute_metrics` against the passive reference,
+        the :func:`~finroll.metrics.timing_summary`, ``run_wall_s`` [s] (controller build and
+        simulation), ``reference_wall_s`` [s] (the passive reference) and ``worker``.
+    """
+    from finroll.controllers.registry import make_controller
+    from finroll.harness import simulate
+    from finroll.metrics import compute_metrics, timing_summary
+
+    start = time.perf_counter()
+    try:
+        problem = task.scenario.control_problem()
+        reference = simulate(make_controller("passive", problem), task.scenario)
+        if reference.error is not None:
+            raise RuntimeError(reference.error)
+    except Exception as exc:
+        return [failed_row(r, f"passive reference: {_describe(exc)}") for r in task.runs]
+    reference_wall = time.perf_counter() - start
+
+    rows = []
+    for run in task.runs:
+        t0 = time.perf_counter()
+        try:
+            entry = run.entry
+            if entry.controller == "passive" and not entry.options:
+                result = reference
+            else:
+                ctrl = resolve_controller(entry.controller)
+                controller = make_controller(ctrl, problem, **dict(entry.options))
+                result = simulate(controller, task.scenario)
+            row: dict[str, Any] = {**compute_metrics(result, reference=reference),
+                                   **timing_summary(result)}  # fmt: skip
+            row.update(dict(run.labels))
+            row["status"] = "ok" if result.error is None else "failed"
+            row["error_message"] = result.error or ""
+        except Exception as exc:
+            row = failed_row(run, _describe(exc))
+        row["run_wall_s"] = time.perf_counter() - t0
+        row["reference_wall_s"] = reference_wall
+        row["worker"] = _worker_id()
+        rows.append(row)
+    return rows

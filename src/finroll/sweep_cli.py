@@ -1,0 +1,144 @@
+"""The ``finroll sweep`` subcommand: ``finroll sweep CONFIG.toml [--out DIR] [--workers N]
+[--scheduler ADDRESS]``.
+
+Registered on the main parser by :func:`add_sweep_command`; also runnable on its own as
+``python -m finroll.sweep_cli CONFIG.toml ...``. Exit codes: 0 when every run of the campaign
+is in the table and none failed, 1 when some runs failed (they are recorded with their
+error), 2 for a usage error (a bad config names the key), 130 when interrupted and 143 when
+terminated (SIGTERM); what was finished is stored: run the same command again to resume.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import threading
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from finroll.errors import FinrollError
+
+__all__ = ["add_sweep_command", "cmd_sweep", "main"]
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
+    return n
+
+
+@contextlib.contextmanager
+def _terminate_cleanly() -> Iterator[None]:
+    """SIGTERM raises SystemExit(143) here, so the pool is shut down and the store closed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run (or resume) a campaign and print its summary."""
+    from finroll.sweep import format_markdown, load_sweep_config, plan_runs, run_campaign
+    from finroll.sweep.summary import summarize
+
+    if args.scheduler is not None and args.workers is not None:
+        raise FinrollError("--workers is for the local pool; with --scheduler the cluster's "
+                           "workers are used")  # fmt: skip
+    cfg = load_sweep_config(args.config)
+    out = Path(args.out) if args.out else Path("sweeps") / cfg.name
+    if args.dry_run:
+        from finroll.sweep import group_tasks, read_results
+
+        runs = plan_runs(cfg)
+        stored = {r["key"] for r in read_results(out, cfg)} if (out / "runs").exists() else set()
+        todo = [r for r in runs if r.key not in stored]
+        print(f"{cfg.name}: {len(runs)} runs ({len(group_tasks(runs))} scenario points, "
+              f"{len(cfg.controllers)} controllers); {len(runs) - len(todo)} stored in {out}, "
+              f"{len(todo)} to run")  # fmt: skip
+        return 0
+    with _terminate_cleanly():
+        report = run_campaign(cfg, out, workers=args.workers, scheduler=args.scheduler,
+                              fmt=args.format, retry_failed=args.retry_failed,
+                              progress=not args.no_progress)  # fmt: skip
+    from finroll.sweep.store import read_table
+
+    rows = read_table(report.results) if report.results.exists() else []
+    print(format_markdown(summarize(rows)), end="")
+    print(f"\n{report.total} runs: {report.skipped} already stored, {report.ran} run now "
+          f"({report.backend}, {report.workers} workers, {report.elapsed_s:.1f} s), "
+          f"{report.failed} failed")  # fmt: skip
+    if report.stale:
+        print(f"{report.stale} stored rows from other configs kept in {out / 'runs'}")
+    for path in (report.results, *report.summary):
+        print(f"wrote {path}")
+    return 1 if report.failed else 0
+
+
+def add_sweep_command(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``sweep`` on the ``add_subparsers()`` object of the main parser."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a campaign (product of sweep axes) locally or on a Dask cluster",
+        description="Run the product of the axes of CONFIG; resumes what OUT already holds.",
+    )
+    p.add_argument("config", metavar="CONFIG.toml", help="sweep config (docs/sweeps.md)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: sweeps/<name>)")
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="local processes (default: all CPUs; 0: in this process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="dask.distributed scheduler, e.g. tcp://host:8786 (finroll[cluster])",
+    )
+    p.add_argument(
+        "--format",
+        choices=("parquet", "csv"),
+        help="table format (default: parquet if pyarrow is installed, else csv)",
+    )
+    p.add_argument(
+        "--retry-failed", action="store_true", help="also run again the runs stored as failed"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the number of runs, stored and to run, and exit")  # fmt: skip
+    p.set_defaults(func=cmd_sweep)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m finroll.sweep_cli``: the ``sweep`` subcommand on its own."""
+    parser = argparse.ArgumentParser(prog="finroll")
+    add_sweep_command(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return int(args.func(args) or 0)
+    except (FinrollError, FileNotFoundError) as exc:
+        print(f"finroll sweep: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("finroll sweep: interrupted; run the same command again to resume",
+              file=sys.stderr)  # fmt: skip
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
