@@ -174,6 +174,39 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_at_sea(args: argparse.Namespace) -> int:
+    """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
+    from finroll.controllers.registry import REGISTRY, spec
+    from finroll.studies import run_studies
+    from finroll.studies_report import write_studies_report
+
+    names = args.controllers or list(REGISTRY)
+    for name in names:
+        spec(name)
+    tables = run_studies(
+        args.out,
+        names,
+        seeds=args.seeds,
+        duration=args.duration,
+        samples=args.samples,
+        studies=args.studies,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    written = write_studies_report(tables, args.out)
+    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
+    return 0
+
+
+def _study_list(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    bad = [n for n in names if n not in ("at-sea", "robustness", "sizing")]
+    if bad or not names:
+        raise argparse.ArgumentTypeError("choose from at-sea, robustness, sizing")
+    return names
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="finroll", description="Ship roll stabilisation with active fins."
@@ -216,6 +249,28 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None, help="replay only this many steps")
     p.add_argument("--json", metavar="FILE", help="table and targets as JSON ('-': stdout)")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("at-sea", help="irregular seas, robustness and fin sizing studies")
+    p.add_argument("--out", default="at-sea-report", metavar="DIR", help="output folder")
+    p.add_argument(
+        "--controllers",
+        type=_controller_list,
+        default=None,
+        help="comma-separated names (default: all registered)",
+    )
+    p.add_argument(
+        "--studies",
+        type=_study_list,
+        default=None,
+        help="comma-separated subset of at-sea,robustness,sizing (default: all)",
+    )
+    p.add_argument("--seeds", type=int, default=5, help="wave seeds per sea state (>= 1)")
+    p.add_argument("--duration", type=float, default=1800.0, help="simulated time per run [s]")
+    p.add_argument("--samples", type=int, default=12, help="truth plants, nominal first")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_at_sea)
 
     from finroll.sweep_cli import add_sweep_command
 

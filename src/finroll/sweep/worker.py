@@ -22,7 +22,7 @@ from typing import Any
 
 from finroll.sweep.plan import Run, Task
 
-__all__ = ["PRELOAD", "execute_task", "failed_row", "resolve_controller"]
+__all__ = ["MSI_POINT_M", "PRELOAD", "execute_task", "failed_row", "resolve_controller"]
 
 #: Modules a forkserver imports once, so that every worker starts warm.
 PRELOAD = ("finroll.harness", "finroll.metrics", "finroll.controllers.registry",
@@ -53,6 +53,22 @@ def _describe(exc: BaseException) -> str:
     last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
     where = f" ({last[0].filename.rsplit(os.sep, 1)[-1]}:{last[0].lineno})" if last else ""
     return f"{type(exc).__name__}: {exc}{where}"
+
+
+#: Where the roll-induced motion sickness incidence is evaluated: the deck edge, half the
+#: paper's 32.207 m beam off the centreline [m] (2 h exposure, O'Hanlon & McCauley).
+MSI_POINT_M = 32.207 / 2
+
+
+def _msi(result: Any) -> dict[str, float]:
+    """``msi_pct`` at :data:`MSI_POINT_M`, NaN where the run is too short or motionless."""
+    from finroll.metrics import motion_sickness_incidence
+
+    try:
+        msi = motion_sickness_incidence(result, MSI_POINT_M)["msi_pct"]
+    except (ValueError, ZeroDivisionError, FloatingPointError):
+        msi = float("nan")
+    return {"msi_pct": float(msi), "msi_point_m": MSI_POINT_M}
 
 
 def execute_task(task: Task) -> list[dict[str, Any]]:
@@ -96,7 +112,7 @@ def execute_task(task: Task) -> list[dict[str, Any]]:
                 controller = make_controller(ctrl, problem, **dict(entry.options))
                 result = simulate(controller, task.scenario)
             row: dict[str, Any] = {**compute_metrics(result, reference=reference),
-                                   **timing_summary(result)}  # fmt: skip
+                                   **timing_summary(result), **_msi(result)}  # fmt: skip
             row.update(dict(run.labels))
             row["status"] = "ok" if result.error is None else "failed"
             row["error_message"] = result.error or ""
