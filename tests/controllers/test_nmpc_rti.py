@@ -6,14 +6,26 @@ per sample along the shifted trajectory must track it closely in closed loop.
 
 from __future__ import annotations
 
+import gc
+import shutil
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
 import numpy as np
 import pytest
 
+import finroll.controllers.nmpc_rti as rti_module
 from finroll.controllers.base import ControlProblem, Status
 from finroll.controllers.checker import check_controller
 from finroll.controllers.linear_mpc import LinearMPC
 from finroll.controllers.nmpc import NonlinearMPC
-from finroll.controllers.nmpc_rti import RealTimeIterationMPC, stage_linearization
+from finroll.controllers.nmpc_rti import (
+    REFINE_EPS,
+    RTI_DEFAULTS,
+    RealTimeIterationMPC,
+    stage_linearization,
+)
 from finroll.errors import ParameterError, UnknownNameError
 from finroll.harness import SimResult, simulate
 from finroll.plant.params import preset
@@ -46,6 +58,48 @@ def test_stage_linearization_away_from_the_origin_matches_finite_differences() -
         fd = (np.asarray(F(x + e, u, d)) - np.asarray(F(x - e, u, d))).ravel() / (2 * h)
         assert np.allclose(A[:, j], fd, rtol=1e-6, atol=1e-9)
     assert np.allclose(out[0:3] + A @ x + out[12:15] * u, np.asarray(F(x, u, d)).ravel())
+
+
+def test_stage_linearization_reverse_mode_matches_forward_mode_with_fewer_instructions() -> None:
+    problem = ControlProblem(preset("paper-printed"))
+    v = ca.SX.sym("v", 8)
+    Fx = problem.discrete(v[0:3], v[3], v[4])
+    forward = ca.Function("fwd", [v], [ca.jacobian(Fx, v[0:4])])  # CasADi's default choice
+    stage = stage_linearization(problem)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        point = np.concatenate([rng.normal(scale=0.2, size=4), [3e7 * rng.normal()], np.zeros(3)])
+        out = np.asarray(stage(point)).ravel()
+        J = np.asarray(forward(point))
+        assert np.allclose(out[3:12].reshape(3, 3, order="F"), J[:, 0:3], rtol=1e-12, atol=1e-15)
+        assert np.allclose(out[12:15], J[:, 3], rtol=1e-12, atol=1e-15)
+    assert stage.n_instructions() < 0.75 * forward.n_instructions()  # measured: 4877 vs 7199
+
+
+def test_qp_data_gathers_equal_the_plain_construction() -> None:
+    """Stage inputs from the shifted trajectory and ``Ax`` as SparseQP.update_matrices builds it."""
+    problem = ControlProblem(preset("paper-printed"))
+    rti = RealTimeIterationMPC(problem)
+    qp, N = rti.qp, rti.settings.N
+    x = np.array([from_deg(10.0), from_deg(-2.0), from_deg(5.0)])
+    rti.reset(x)
+    rng = np.random.default_rng(7)
+    z = rti._z + rng.normal(scale=1e-2, size=qp.n)
+    rti._z = z
+    Ax = rti._linearize(x, 0.0).copy()
+    X = z[: 3 * (N + 1)].reshape(N + 1, 3)
+    V = np.zeros((8, N))
+    V[0:3] = X[:N].T
+    V[0:3, 0] = x  # stage 0 at the measured state
+    V[3] = z[qp.iu]
+    V[5:8] = X[1:].T
+    out = np.asarray(stage_linearization(problem).map(N)(V))
+    expected = qp.update_matrices(
+        out[3:12].ravel(order="F"), out[12:15].ravel(order="F"), out[16:19].ravel(order="F")
+    )
+    assert np.array_equal(Ax, expected)
+    assert Ax.size == qp.A.nnz
+    assert np.array_equal(qp.l[3 : 3 * (N + 1)], out[0:3].ravel(order="F"))
 
 
 def test_small_roll_first_move_matches_linear_mpc() -> None:
@@ -105,7 +159,7 @@ def test_warm_start_cuts_iterations() -> None:
     sc = load_scenario("paper").replace(duration=100.0, transient=0.0)
     warm = _run(RealTimeIterationMPC, sc, warm_start=True)
     cold = _run(RealTimeIterationMPC, sc, warm_start=False)
-    assert np.mean(warm.iterations) < 0.5 * np.mean(cold.iterations)  # measured: 27 vs 182
+    assert np.mean(warm.iterations) < 0.5 * np.mean(cold.iterations)  # measured: 15 vs 145
     assert np.allclose(warm.u, cold.u, atol=1e-6)
 
 
@@ -133,9 +187,141 @@ def test_options_are_checked() -> None:
     problem = ControlProblem(preset("paper-printed"))
     with pytest.raises(UnknownNameError, match="polishing"):
         RealTimeIterationMPC(problem, polish=True)
-    for bad in ({"polishing": "yes"}, {"eps_rel": -1.0}, {"warm_start": None}):
+    bad_options: list[dict[str, Any]] = [
+        {"polishing": "yes"},
+        {"eps_rel": -1.0},
+        {"warm_start": None},
+        {"jit": "yes"},
+        {"scaling": -1},
+        {"scaling": 2.5},
+        {"scaling": True},
+    ]
+    for bad in bad_options:
         with pytest.raises(ParameterError):
             RealTimeIterationMPC(problem, **bad)
+
+
+def _stall_case() -> Scenario:
+    return load_scenario("paper").replace(
+        duration=100.0, transient=0.0, overrides={"alpha_stall": 0.25}
+    )
+
+
+def _replay(controller: RealTimeIterationMPC, result: SimResult) -> list:
+    x, t = result.x_measured, result.t[:-1]
+    controller.reset(x[0], t[0])
+    return [controller.step(x[k], t[k]) for k in range(t.size)]
+
+
+def test_default_tolerances_give_the_exact_qp_solution() -> None:
+    """eps 1e-4 with polish (and the 1e-6 continuation) gives a 1e-10 QP's first moves."""
+    assert RTI_DEFAULTS["eps_abs"] == RTI_DEFAULTS["eps_rel"] == 1e-4
+    sc = _stall_case()  # the hardest case: the nonlinear stall constraint binds
+    problem = sc.control_problem()
+    tight = RealTimeIterationMPC(problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000)
+    reference = simulate(tight, sc)
+    fast = _replay(RealTimeIterationMPC(problem), reference)
+    previous = _replay(RealTimeIterationMPC(problem, eps_abs=1e-6, eps_rel=1e-6), reference)
+    u_fast = np.array([r.u for r in fast])
+    assert np.max(np.abs(u_fast - reference.u)) < 1e-9  # measured: 0
+    iterations = np.mean([r.iterations for r in fast])
+    assert iterations < 0.6 * np.mean([r.iterations for r in previous])  # measured: 36 vs 91
+
+
+@pytest.mark.parametrize(
+    ("options", "continues"),
+    [({}, True), ({"polishing": False}, False), ({"eps_abs": 1e-6, "eps_rel": 1e-6}, False)],
+)
+def test_failed_polish_continues_to_the_refine_tolerance(options: dict, continues: bool) -> None:
+    problem = ControlProblem(preset("paper-printed"))
+    rti = RealTimeIterationMPC(problem, **options)
+    solver = rti._solver
+    original = solver.solve
+    eps_seen: list[float] = []
+    iterations: list[int] = []
+
+    def solve(**kwargs):
+        eps_seen.append(solver.settings.eps_abs)
+        res = original(**kwargs)
+        iterations.append(int(res.info.iter))
+        if len(eps_seen) == 1:
+            res.info.status_polish = -1  # pretend the first polish failed
+        return res
+
+    solver.solve = solve  # type: ignore[method-assign]
+    x = np.array([from_deg(12.0), 0.0, 0.0])
+    rti.reset(x)
+    result = rti.step(x, 0.0)
+    eps = options.get("eps_abs", RTI_DEFAULTS["eps_abs"])
+    assert result.status is Status.OK
+    assert result.info["refined"] is continues
+    assert eps_seen == ([eps, REFINE_EPS] if continues else [eps])
+    assert result.iterations == sum(iterations)
+    assert solver.settings.eps_abs == solver.settings.eps_rel == eps  # restored
+
+
+def test_deterministic_after_reset_through_continuations() -> None:
+    """Repeatable to the conformance check's 1e-9 rad, with the 1e-6 continuations in the run.
+
+    Not bit for bit: OSQP's workspace keeps rounding-level state across ``reset`` (two fresh
+    controllers agree exactly; the previous implementation repeated to 2e-12, this one to 3e-13).
+    """
+    sc = _stall_case()
+    rti = RealTimeIterationMPC(sc.control_problem())
+    first, second = simulate(rti, sc), simulate(rti, sc)
+    assert any(info["refined"] for info in first.info)  # measured: 5 of 200 steps
+    assert np.max(np.abs(first.u - second.u)) < 1e-9
+    assert np.array_equal(first.iterations, second.iterations)
+
+
+_COMPILER = next((c for c in rti_module.JIT_COMPILERS if shutil.which(c)), None)
+
+
+@pytest.mark.skipif(_COMPILER is None, reason="no C compiler on PATH")
+def test_jit_gives_the_same_closed_loop_and_cleans_up(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(rti_module.tempfile, "gettempdir", lambda: str(tmp_path))
+    sc = load_scenario("paper").replace(duration=40.0, transient=0.0)
+    problem = sc.control_problem()
+    jit = RealTimeIterationMPC(problem, jit=True)
+    assert jit.jit_compiler is not None
+    compiled = simulate(jit, sc)
+    interpreted = simulate(RealTimeIterationMPC(problem), sc)
+    assert np.allclose(compiled.u, interpreted.u, rtol=0.0, atol=1e-12)  # measured: equal
+    assert any(tmp_path.iterdir())  # the compiled library, while in use
+    del jit
+    gc.collect()
+    assert not any(tmp_path.iterdir())  # removed with the function
+
+
+def test_jit_without_a_compiler_warns_and_interprets(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(rti_module.shutil, "which", lambda name: None)
+    problem = ControlProblem(preset("paper-printed"))
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        rti = RealTimeIterationMPC(problem, jit=True)
+    assert rti.jit_compiler is None
+    x = np.array([from_deg(12.0), 0.0, 0.0])
+    plain = RealTimeIterationMPC(problem)
+    rti.reset(x)
+    plain.reset(x)
+    assert rti.step(x, 0.0).u == plain.step(x, 0.0).u
+
+
+@pytest.mark.skipif(shutil.which("false") is None, reason="no 'false' command")
+def test_jit_falls_back_when_compiling_fails(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(rti_module, "JIT_COMPILERS", ("false",))  # exits with an error
+    monkeypatch.setattr(rti_module.tempfile, "gettempdir", lambda: str(tmp_path))
+    problem = ControlProblem(preset("paper-printed"))
+    with pytest.warns(RuntimeWarning, match="failed"):
+        rti = RealTimeIterationMPC(problem, jit=True)
+    assert rti.jit_compiler is None
+    assert not any(tmp_path.iterdir())
+    x = np.array([from_deg(12.0), 0.0, 0.0])
+    rti.reset(x)
+    assert rti.step(x, 0.0).status is Status.OK
 
 
 @pytest.mark.parametrize("warm_start", [True, False])

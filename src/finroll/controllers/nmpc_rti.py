@@ -11,11 +11,28 @@ Variables are absolute (not deviations), so the QP has the layout of ``mpc-qp``'
 (:class:`.linear_mpc.SparseQP`), with ``x_{k+1} - A_k x_k - B_k u_k = F(xb_k, ub_k, d_k) - A_k
 xb_k - B_k ub_k`` and the stall rows ``alpha_e(xb) + G (x - xb)`` within the limit plus slack.
 All ``N`` stage linearisations come from one call of a CasADi function ``.map(N)``.
+
+Where the time of a step goes, and why the defaults are what they are (the paper's case, 2-core
+machine, before these choices: 0.60 ms per step): the linearisation is 20 stages of an 8-substep
+RK4 map and its Jacobian, evaluated by CasADi's virtual machine at about 1.7 ns per
+instruction, so its cost is its instruction count. Reverse mode (3 adjoint sweeps, one per
+state, instead of 4 tangents) needs a third fewer instructions than the forward mode
+``ca.jacobian`` picks. OSQP's share is the numeric refactorisation after ``update(Ax=)``, the
+ADMM iterations and the polish (a reduced KKT factorisation): the shared
+:class:`.linear_mpc.SparseQP` stores 440 explicit zeros in ``P`` (dense identity blocks), which
+OSQP would carry through every factorisation, so this controller hands OSQP ``P`` without them
+(the same matrix: the closed loops agree to rounding, 1e-16 rad on ``paper``). The
+tolerances and the scaling are RTI's own (see :data:`RTI_DEFAULTS`). Opt-in: ``jit=True``
+compiles the stage function to machine code.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 import time
+import warnings
 from typing import Any
 
 import casadi as ca
@@ -33,28 +50,153 @@ from finroll.controllers.mpc_common import (
     parse_options,
     preview_moment,
 )
+from finroll.errors import ParameterError
 
-__all__ = ["RealTimeIterationMPC", "stage_linearization"]
+__all__ = [
+    "REFINE_EPS",
+    "RTI_DEFAULTS",
+    "RealTimeIterationMPC",
+    "jit_compile",
+    "stage_linearization",
+]
+
+#: Defaults of ``nmpc-rti``'s own options: OSQP's, with the tolerances loosened to 1e-4 and
+#: four Ruiz scaling passes instead of ten, and ``jit``.
+#:
+#: Why 1e-4 is accurate enough: one RTI step is a single Gauss-Newton step of the nonlinear
+#: problem, so a QP solution more accurate than that step gains nothing; and with polishing (on
+#: by default) OSQP ends by solving the equality-constrained QP on the active set it found,
+#: which is exact once ADMM has identified that set, long before 1e-6. Where the polish fails,
+#: the solve continues to :data:`REFINE_EPS` (the 1e-6 of the other OSQP controllers), so
+#: every QP solution is polished or as accurate as with 1e-6. Measured on RTI's closed-loop
+#: states (``paper``; ``ss6``; ``paper`` with the stall limit at 0.25 rad): 15.1, 17.1 and 36
+#: ADMM iterations per step on average instead of 27, 38 and 91; the polish failed (and the
+#: solve continued) on 0, 0 and 2.5 % of the steps; the first moves equal those of a 1e-10
+#: solve to 1e-15 rad, while the RTI step itself is up to 3e-4, 2e-5 and 0.15 rad from the
+#: converged ``nmpc-ipopt``. Without the continuation, 1e-4 would leave the first move up to
+#: 1.8e-2 rad off on the failed-polish steps of the stall case.
+#:
+#: Why ``scaling = 4``: OSQP recomputes its Ruiz equilibration on every matrix update, which
+#: RTI makes every step (``mpc-qp`` never does), at about 3 us per pass here; the scaling only
+#: preconditions ADMM (termination and polish use the unscaled problem). Four passes need the
+#: same iterations as ten in the three cases above and save 20-40 us per step; two save a
+#: little more on ``paper`` but need 18 % more iterations in the stall case.
+RTI_DEFAULTS: dict[str, Any] = {
+    **OSQP_DEFAULTS,
+    "eps_abs": 1e-4,
+    "eps_rel": 1e-4,
+    "scaling": 4,
+    "jit": False,
+}
+
+#: Tolerance a solve continues to when its polish fails (with looser ``eps_abs``/``eps_rel``).
+REFINE_EPS = 1e-6
+
+#: C compilers tried, in order, for ``jit=True``.
+JIT_COMPILERS = ("gcc", "cc", "clang")
+#: Flags of the JIT compilation: no floating-point contraction (no fused multiply-add), so the
+#: compiled code rounds as CasADi's virtual machine does.
+JIT_FLAGS = ("-O2", "-ffp-contract=off")
+
+# rows of the stage function's output (a column of 19 per stage)
+_N_OUT = 19
+_ROW_A, _ROW_B, _ROW_H, _ROW_G = 3, 12, 15, 16
 
 
 def stage_linearization(problem: ControlProblem) -> ca.Function:
     """One stage's linearisation as a ``ca.Function``.
 
-    Input: ``[x_k (3), u_k, d_k, x_{k+1} (3)]`` (the linearisation point; ``d_k`` the wave
-    moment [N m]). Output, a column of 19: ``c_k = F - A_k x_k - B_k u_k`` (3), ``A_k``
-    column-major (9), ``B_k`` (3), ``h = G x_{k+1} - alpha_e(x_{k+1})`` [rad] (1) and
-    ``G = d alpha_e / d x`` at ``x_{k+1}`` (3).
+    Parameters
+    ----------
+    problem : ControlProblem
+        Gives the RK4 map ``F`` and the effective angle ``alpha_e``.
+
+    Returns
+    -------
+    casadi.Function
+        Input: ``[x_k (3), u_k, d_k, x_{k+1} (3)]`` (the linearisation point; ``d_k`` the wave
+        moment [N m]). Output, a dense column of 19: ``c_k = F - A_k x_k - B_k u_k`` (3),
+        ``A_k`` column-major (9), ``B_k`` (3), ``h = G x_{k+1} - alpha_e(x_{k+1})`` [rad] (1)
+        and ``G = d alpha_e / d x`` at ``x_{k+1}`` (3).
+
+    Notes
+    -----
+    ``[A_k B_k]`` comes from one reverse-mode Jacobian of ``F`` (3 outputs, 4 inputs: 3
+    adjoint sweeps). On the paper's model the stage takes 4.9e3 instructions against 7.3e3
+    with the forward mode ``ca.jacobian`` chooses by default; the values agree to rounding.
     """
     v = ca.SX.sym("v", 8)
     x, u, d, xn = v[0:3], v[3], v[4], v[5:8]
     Fx = problem.discrete(x, u, d)
-    J = ca.jacobian(Fx, v[0:4])  # one pass for [A B]: fewer instructions than two
+    # one reverse-mode pass for [A B]: fewer instructions than forward mode or two Jacobians
+    J = ca.jacobian(Fx, v[0:4], {"allow_forward": False})
     A, B = J[:, 0:3], J[:, 3]
     alpha_e = problem.model.effective_angle(xn[1], xn[2])
     G = ca.jacobian(alpha_e, xn)
     out = ca.vertcat(Fx - A @ x - B @ u, ca.vec(A), B, G @ xn - alpha_e, G.T)
     # dense: structural zeros (e.g. dalpha_m+/dphi) would drop out of the nonzero buffer
     return ca.Function("rti_stage", [v], [ca.densify(out)])
+
+
+def jit_compile(fn: ca.Function) -> tuple[ca.Function, str | None]:
+    """Compile an SX function to machine code with CasADi's shell JIT, if possible.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        An ``SXFunction``.
+
+    Returns
+    -------
+    function : casadi.Function
+        The compiled function, or ``fn`` itself when compiling is not possible.
+    compiler : str or None
+        Path of the C compiler used; None when ``fn`` is returned (a ``RuntimeWarning`` says
+        why).
+
+    Notes
+    -----
+    The first of :data:`JIT_COMPILERS` on ``PATH`` compiles with :data:`JIT_FLAGS`; the
+    sources and the shared library go to the temporary directory with unique names and are
+    removed when the function is released. The compiled function is checked against ``fn`` at
+    one point before it is used.
+    """
+    compiler = next((p for p in map(shutil.which, JIT_COMPILERS) if p), None)
+    if compiler is None:
+        names = ", ".join(JIT_COMPILERS)
+        return _no_jit(fn, f"no C compiler on PATH (tried {names})")
+    options = {
+        "jit": True,
+        "compiler": "shell",
+        "jit_temp_suffix": True,
+        "jit_options": {
+            "compiler": compiler,
+            "linker": compiler,
+            "flags": list(JIT_FLAGS),
+            "directory": os.path.join(tempfile.gettempdir(), ""),
+            "verbose": False,
+        },
+    }
+    try:
+        compiled = ca.Function(f"{fn.name()}_jit", fn.sx_in(), fn.call(fn.sx_in()), options)
+        probe = [np.linspace(0.1, 0.9, fn.nnz_in(i)) for i in range(fn.n_in())]
+        got = [np.asarray(r, dtype=float) for r in compiled.call(probe)]
+    except RuntimeError as err:  # CasADi reports compiler and loader errors as RuntimeError
+        last = str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__
+        return _no_jit(fn, f"compiling with {compiler} failed ({last.split(': ', 1)[-1]})")
+    want = [np.asarray(r, dtype=float) for r in fn.call(probe)]
+    if not all(np.allclose(g, w, rtol=1e-12, atol=0.0) for g, w in zip(got, want, strict=True)):
+        return _no_jit(fn, f"the code compiled by {compiler} does not reproduce the function")
+    return compiled, compiler
+
+
+def _no_jit(fn: ca.Function, reason: str) -> tuple[ca.Function, None]:
+    warnings.warn(
+        f"nmpc-rti: jit=True but {reason}; using CasADi's virtual machine",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return fn, None
 
 
 class RealTimeIterationMPC(ControllerBase):
@@ -68,8 +210,19 @@ class RealTimeIterationMPC(ControllerBase):
         ``N`` (20), ``Q`` (paper's diag(1, 0.1, 0.1)), ``R`` (0.01), ``preview`` (False),
         ``warm_start`` (True: OSQP starts from the shifted previous primal and dual solution;
         False: from zero. The linearisation always follows the shifted trajectory: that is the
-        method), ``slack_weight`` (10 [1/rad]), ``slack_quadratic`` (1.0), ``eps_abs`` (1e-6),
-        ``eps_rel`` (1e-6), ``max_iter`` (4000), ``polishing`` (True).
+        method), ``slack_weight`` (10 [1/rad]), ``slack_quadratic`` (1.0), ``eps_abs`` (1e-4),
+        ``eps_rel`` (1e-4), ``max_iter`` (4000), ``polishing`` (True: a solve whose polish
+        fails continues to :data:`REFINE_EPS`), ``scaling`` (4, OSQP's Ruiz passes; the
+        tolerances and the scaling are RTI's own defaults, see :data:`RTI_DEFAULTS`), ``jit``
+        (False: True compiles the stage linearisation with a C compiler, see
+        :func:`jit_compile`; without one it warns and evaluates with CasADi's virtual machine,
+        which gives the same numbers).
+
+    Attributes
+    ----------
+    jit_compiler : str or None
+        The compiler of the stage linearisation; None when CasADi's virtual machine evaluates
+        it.
 
     Notes
     -----
@@ -77,19 +230,35 @@ class RealTimeIterationMPC(ControllerBase):
     ``x0`` without waves. Fallback: when OSQP fails (FAILED or INFEASIBLE) the command is the
     next input of the last successful plan, clipped to the magnitude and rate limits (0 if
     there is none), and the trajectory is shifted. ``StepResult.solver_time`` is OSQP's update
-    + solve + polish time; ``info["linearize_time"]`` [s] is the CasADi evaluation.
+    + solve + polish time and ``iterations`` its ADMM iterations, both summed over the refining
+    solve when there is one (``info["refined"]``); ``info["linearize_time"]`` [s] is the
+    CasADi evaluation and the assembly of the QP data.
+
+    Per step the stage inputs are gathered from the shifted trajectory, the CasADi map writes
+    its result into a preallocated buffer (zero copy) and the constraint values ``Ax`` are one
+    gather from it with a precomputed index map (taken from :meth:`SparseQP.update_matrices`
+    at construction, so the layout is defined there only).
     """
 
     name = "nmpc-rti"
 
     def __init__(self, problem: ControlProblem, **options: Any) -> None:
         super().__init__(problem)
-        self.settings = s = parse_options(self.name, problem, options, OSQP_DEFAULTS)
+        self.settings = s = parse_options(self.name, problem, options, RTI_DEFAULTS)
+        jit, scaling = s.extra["jit"], s.extra["scaling"]
+        if not isinstance(jit, bool | np.bool_):
+            raise ParameterError("jit", jit, "True or False")
+        if isinstance(scaling, bool) or not isinstance(scaling, int | np.integer) or scaling < 0:
+            raise ParameterError("scaling", scaling, "an integer >= 0")
         lin = problem.linear
         self._A, self._B = lin.A, lin.B
         self._F = problem.discrete
-        self._stages = stage_linearization(problem).map(s.N)
-        self.qp = SparseQP(
+        stage = stage_linearization(problem)
+        self.jit_compiler: str | None = None
+        if jit:
+            stage, self.jit_compiler = jit_compile(stage)
+        self._stages = stage.map(s.N)
+        self.qp = qp = SparseQP(
             s.N,
             s.Q,
             s.R,
@@ -102,27 +271,85 @@ class RealTimeIterationMPC(ControllerBase):
             lin.B,
             problem.c_alpha_e,
         )
+        P = qp.P.copy()
+        P.eliminate_zeros()  # the same matrix without SparseQP's stored zeros: a sparser KKT
+        settings = {**osqp_settings(s.extra, s.warm_start), "scaling": int(scaling)}
         self._solver = osqp.OSQP()
-        self._solver.setup(
-            self.qp.P,
-            self.qp.q,
-            self.qp.A,
-            self.qp.l,
-            self.qp.u,
-            **osqp_settings(s.extra, s.warm_start),
-        )
+        self._solver.setup(P, qp.q, qp.A, qp.l, qp.u, **settings)
         self._rho0 = float(self._solver.settings.rho)
+        self._eps = {"eps_abs": settings["eps_abs"], "eps_rel": settings["eps_rel"]}
+        self._refine = settings["polishing"] and max(self._eps.values()) > REFINE_EPS
         self._preview_on = s.preview and problem.preview is not None
-        # zero-copy evaluation: CasADi reads and writes these (column-major) arrays in place
-        flat_in, flat_out = np.zeros(8 * s.N), np.zeros(19 * s.N)
-        self._stage_in = flat_in.reshape((8, s.N), order="F")  # views of the flat buffers
-        self._stage_out = flat_out.reshape((19, s.N), order="F")
+        self._limits, self._Ts = problem.limits, problem.Ts  # (``limits`` builds a new object)
+
+        N, n = s.N, qp.n
+        # zero-copy evaluation: CasADi reads and writes these flat (column-major) arrays
+        self._stage_in_flat = np.zeros(8 * N)
+        self._stage_in = self._stage_in_flat.reshape((8, N), order="F")  # a view
+        self._in_src = self._stage_input_index(qp)
+        self._zx = np.zeros(n + 4)  # [z, x, 0], the source of the stage inputs
+        self._ax_src, self._ax_sign, ax_const = self._constraint_index(qp, N)
+        # the stage outputs, followed by the constant entries of the constraint matrix
+        self._out_ext = np.concatenate([np.zeros(_N_OUT * N), ax_const])
+        self._stage_out = self._out_ext[: _N_OUT * N].reshape((_N_OUT, N), order="F")
+        self._ax = np.empty(self._ax_src.size)
         self._buffer, self._evaluate = self._stages.buffer()
-        self._buffer.set_arg(0, memoryview(flat_in))
-        self._buffer.set_res(0, memoryview(flat_out))
+        self._buffer.set_arg(0, memoryview(self._stage_in_flat))
+        self._buffer.set_res(0, memoryview(self._out_ext[: _N_OUT * N]))
         self._plan = Plan()
         self._z: np.ndarray | None = None  # shifted previous primal solution
         self._y: np.ndarray | None = None
+
+    @staticmethod
+    def _stage_input_index(qp: SparseQP) -> np.ndarray:
+        """Index into ``[z (n), x (3), 0]`` of every stage input, column-major ``(8, N)``.
+
+        Stage ``k`` is linearised at ``(xb_k, ub_k, d_k, xb_{k+1})`` with ``xb_0`` the measured
+        state ``x`` and the others from the shifted trajectory ``z``; ``d_k`` points at the
+        zero (it is written separately when the preview is on).
+        """
+        N, n = qp.N, qp.n
+        idx = np.empty((8, N), dtype=np.intp)
+        k = np.arange(N)
+        for i in range(3):
+            idx[i] = 3 * k + i
+            idx[i, 0] = n + i
+            idx[5 + i] = 3 * (k + 1) + i
+        idx[3] = qp.iu
+        idx[4] = n + 3
+        return idx.ravel(order="F")
+
+    @staticmethod
+    def _constraint_index(qp: SparseQP, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gather ``Ax = sign * [stage outputs, constants][src]`` equal to ``update_matrices``.
+
+        ``update_matrices`` is affine with every output either a constant or a stage entry
+        times +-1: probing it with the (1-based) positions of the entries in the flat stage
+        output, once and twice over, gives the position and sign of each varying value; the
+        values that do not change are the constants.
+
+        Returns
+        -------
+        src : ndarray of int
+            Index of each ``Ax`` entry into the stage outputs followed by the constants.
+        sign : ndarray
+            +-1 per entry.
+        constants : ndarray
+            The constant entries of the constraint matrix, in order.
+        """
+        k = np.arange(N)[:, None]
+        pos_A = (_N_OUT * k + _ROW_A + np.arange(9)).ravel() + 1.0
+        pos_B = (_N_OUT * k + _ROW_B + np.arange(3)).ravel() + 1.0
+        pos_G = (_N_OUT * k + _ROW_G + np.arange(3)).ravel() + 1.0
+        once = qp.update_matrices(pos_A, pos_B, pos_G)
+        diff = qp.update_matrices(2 * pos_A, 2 * pos_B, 2 * pos_G) - once
+        varying = diff != 0.0
+        src = np.empty(once.size, dtype=np.intp)
+        src[varying] = np.rint(np.abs(diff[varying])).astype(np.intp) - 1
+        constants = once[~varying]
+        src[~varying] = _N_OUT * N + np.arange(constants.size)
+        sign = np.where(varying, np.sign(diff), 1.0)
+        return src, sign, constants
 
     def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
         """Start the linearisation trajectory from an LQR rollout; clear the solver's state."""
@@ -144,59 +371,86 @@ class RealTimeIterationMPC(ControllerBase):
         z[3 * s.N : 3 * s.N + 3] = x
         return z
 
-    def _step(self, x: np.ndarray, t: float) -> StepResult:
-        s, qp = self.settings, self.qp
-        if self._z is None:  # stepped without reset
-            self._z, self._y = self._initial_guess(x), np.zeros(qp.m)
-        start = time.perf_counter()
-        d = preview_moment(self.problem, t, s.N, s.preview)
-        N, nxs = s.N, 3 * (s.N + 1)
-        Xb = self._z[:nxs].reshape(N + 1, 3).T  # (3, N + 1), a view
-        v = self._stage_in
-        v[0, 0], v[1, 0], v[2, 0] = x
-        v[0:3, 1:] = Xb[:, 1:N]
-        v[3] = self._z[qp.iu]
-        v[4] = d
-        v[5:8] = Xb[:, 1:]
+    def _linearize(self, x: np.ndarray, t: float) -> np.ndarray:
+        """Stage linearisations along the shifted trajectory into the QP; returns ``Ax``."""
+        s, qp, n = self.settings, self.qp, self.qp.n
+        zx = self._zx
+        zx[:n] = self._z
+        zx[n : n + 3] = x
+        np.take(zx, self._in_src, out=self._stage_in_flat)
+        if self._preview_on:
+            self._stage_in[4] = preview_moment(self.problem, t, s.N, True)
         self._evaluate()
         out = self._stage_out
         qp.set_x0(x)
         qp.set_affine(out[0:3])
         qp.set_u_prev(self.u_prev)
-        qp.set_stall_offset(out[15])
-        Ax = qp.update_matrices(
-            out[3:12].ravel(order="F"), out[12:15].ravel(order="F"), out[16:19].ravel(order="F")
-        )
+        qp.set_stall_offset(out[_ROW_H])
+        ax = self._ax
+        np.take(self._out_ext, self._ax_src, out=ax)
+        ax *= self._ax_sign
+        return ax
+
+    def _solve(self) -> tuple[Any, int, float, bool]:
+        """Solve; when the polish fails, continue from the iterate to :data:`REFINE_EPS`.
+
+        Returns OSQP's result, the iterations and OSQP's time [s] (both summed over the two
+        solves) and whether the refining solve ran.
+        """
+        solver = self._solver
+        res = solver.solve(raise_error=False)
+        info = res.info
+        iterations = int(info.iter)
+        solver_time = float(info.update_time + info.solve_time + info.polish_time)
+        if not (self._refine and info.status_val == 1 and info.status_polish != 1):
+            return res, iterations, solver_time, False
+        if self.settings.warm_start:  # else OSQP starts from zero, as every solve does
+            solver.warm_start(x=np.array(res.x, dtype=float), y=np.array(res.y, dtype=float))
+        solver.update_settings(eps_abs=REFINE_EPS, eps_rel=REFINE_EPS)
+        try:
+            res = solver.solve(raise_error=False)
+        finally:
+            solver.update_settings(**self._eps)
+        info = res.info
+        solver_time += float(info.solve_time + info.polish_time)
+        return res, iterations + int(info.iter), solver_time, True
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        s, qp = self.settings, self.qp
+        if self._z is None:  # stepped without reset
+            self._z, self._y = self._initial_guess(x), np.zeros(qp.m)
+        start = time.perf_counter()
+        Ax = self._linearize(x, t)
         linearize_time = time.perf_counter() - start
         self._solver.update(Ax=Ax, l=qp.l, u=qp.u)
         if s.warm_start:
             self._solver.warm_start(x=self._z, y=self._y)
-        res = self._solver.solve(raise_error=False)
+        res, iterations, solver_time, refined = self._solve()
         info = res.info
         z = np.array(res.x, dtype=float)
         status = osqp_status(info.status_val, float(z[qp.iu[0]]) if z.size else np.nan)
-        solver_time = float(info.update_time + info.solve_time + info.polish_time)
         out_info: dict[str, Any] = {
             "osqp_status": str(info.status),
             "preview": self._preview_on,
             "linearize_time": linearize_time,
+            "refined": refined,
         }
-        lim, Ts = self.problem.limits, self.problem.Ts
+        lim, Ts = self._limits, self._Ts
         if status.is_failure:
             u = self._plan.fallback(self.u_prev, lim, Ts)
             self._z = qp.shift_primal(self._z, self._A, self._B, s.K)
             self._y = self._y[qp.y_shift]
             out_info.update(slack_max=float("nan"), fallback=True)
             return StepResult(
-                u, status, solver_time=solver_time, iterations=int(info.iter), info=out_info
+                u, status, solver_time=solver_time, iterations=iterations, info=out_info
             )
         X, U, S = qp.split(z)
         self._plan.store(U)
         self._z = qp.shift_primal(z, self._A, self._B, s.K)
-        self._y = np.array(res.y, dtype=float)[qp.y_shift]
+        self._y = np.take(res.y, qp.y_shift)
         # the QP's (linearised) alpha_e prediction, G_k x_k - h_k
-        G = out[16:19]
-        alpha_e = np.einsum("ik,ki->k", G, X[1:]) - out[15]
+        out = self._stage_out
+        alpha_e = (out[_ROW_G:] * X[1:].T).sum(axis=0) - out[_ROW_H]
         out_info.update(
             slack_max=float(max(S.max(), 0.0)),
             slack_first=float(max(S[0], 0.0)),
@@ -205,6 +459,4 @@ class RealTimeIterationMPC(ControllerBase):
             fallback=False,
         )
         u = clip_command(float(U[0]), self.u_prev, lim, Ts)
-        return StepResult(
-            u, status, solver_time=solver_time, iterations=int(info.iter), info=out_info
-        )
+        return StepResult(u, status, solver_time=solver_time, iterations=iterations, info=out_info)
