@@ -64,6 +64,13 @@ class SparseQP:
         Initial (or constant) gradient of ``alpha_e`` with respect to the state.
     """
 
+    @classmethod
+    def for_problem(cls, settings: Any, problem: ControlProblem) -> SparseQP:
+        """The QP of ``settings`` (parsed MPC options) on the problem's discrete linearisation."""
+        s, lin = settings, problem.linear
+        return cls(s.N, s.Q, s.R, s.P, s.slack_weight, s.slack_quadratic, problem.limits,
+                   problem.Ts, lin.A, lin.B, problem.c_alpha_e)  # fmt: skip
+
     def __init__(
         self,
         N: int,
@@ -141,6 +148,7 @@ class SparseQP:
         blocks = [Q] * N + [P]
         hess = sp.block_diag([*blocks, R * np.eye(N), slack_quadratic * np.eye(N)])
         self.P = sp.triu(sp.csc_matrix(hess), format="csc")
+        self.P.eliminate_zeros()  # the block diagonal stores zeros; OSQP would carry them
         self.q = np.zeros(self.n)
         self.q[self.i_s] = slack_weight
 
@@ -266,19 +274,7 @@ class LinearMPC(ControllerBase):
         lin = problem.linear
         self._A, self._B, self._E = lin.A, lin.B, lin.E[:, 0].copy()
         self._c = problem.c_alpha_e
-        self.qp = SparseQP(
-            s.N,
-            s.Q,
-            s.R,
-            s.P,
-            s.slack_weight,
-            s.slack_quadratic,
-            problem.limits,
-            problem.Ts,
-            lin.A,
-            lin.B,
-            self._c,
-        )
+        self.qp = SparseQP.for_problem(s, problem)
         self._osqp_settings = osqp_settings(s.extra, s.warm_start)
         self._solver = osqp.OSQP()
         self._solver.setup(

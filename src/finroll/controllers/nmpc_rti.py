@@ -258,24 +258,10 @@ class RealTimeIterationMPC(ControllerBase):
         if jit:
             stage, self.jit_compiler = jit_compile(stage)
         self._stages = stage.map(s.N)
-        self.qp = qp = SparseQP(
-            s.N,
-            s.Q,
-            s.R,
-            s.P,
-            s.slack_weight,
-            s.slack_quadratic,
-            problem.limits,
-            problem.Ts,
-            lin.A,
-            lin.B,
-            problem.c_alpha_e,
-        )
-        P = qp.P.copy()
-        P.eliminate_zeros()  # the same matrix without SparseQP's stored zeros: a sparser KKT
+        self.qp = qp = SparseQP.for_problem(s, problem)
         settings = {**osqp_settings(s.extra, s.warm_start), "scaling": int(scaling)}
         self._solver = osqp.OSQP()
-        self._solver.setup(P, qp.q, qp.A, qp.l, qp.u, **settings)
+        self._solver.setup(qp.P, qp.q, qp.A, qp.l, qp.u, **settings)
         self._rho0 = float(self._solver.settings.rho)
         self._eps = {"eps_abs": settings["eps_abs"], "eps_rel": settings["eps_rel"]}
         self._refine = settings["polishing"] and max(self._eps.values()) > REFINE_EPS
