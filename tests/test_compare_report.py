@@ -177,3 +177,13 @@ def test_unknown_controller_is_a_usage_error(capsys, tmp_path):
         == 2
     )
     assert "did you mean 'lqr'" in capsys.readouterr().err
+
+
+def test_report_shows_lmi_feasibility_when_rmpc_runs(tmp_path, short_paper):
+    from finroll.analysis.feasibility import largest_feasible_w
+
+    cmp = run_comparison(short_paper, ["rmpc-lmi"])
+    names = {p.name for p in write_comparison_report(cmp, tmp_path)}
+    assert "feasibility.png" in names
+    lw = largest_feasible_w(short_paper.x0, short_paper.control_problem(), rtol=1e-2)
+    assert f"up to w = {lw.w:.4g}" in (tmp_path / "report.md").read_text()

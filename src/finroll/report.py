@@ -114,7 +114,45 @@ def comparison_document(comparison: Comparison, title: str | None = None) -> Doc
             plot_step_times(results, sc.Ts),
             "Wall time of each controller step (harness clock) against the sample time.",
         )
+    if "rmpc-lmi" in comparison.runs:
+        _lmi_section(doc, comparison)
     return doc
+
+
+def _lmi_section(doc: Document, comparison: Comparison) -> None:
+    """Where Theorem 1 is feasible, and the largest scalar w at the initial state."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from finroll.analysis.feasibility import (
+        feasibility_region,
+        largest_feasible_w,
+        plot_feasibility_region,
+    )
+    from finroll.units import from_deg
+
+    sc = comparison.scenario
+    problem = sc.control_problem()
+    region = feasibility_region(
+        problem, from_deg(np.linspace(-30, 30, 13)), from_deg(np.linspace(-15, 15, 11))
+    )
+    doc.heading("LMI robust MPC: feasibility")
+    share = f"{100 * region.fraction:.0f} % of the grid states below are feasible"
+    if np.any(sc.x0):
+        lw = largest_feasible_w(sc.x0, problem, rtol=1e-2)
+        doc.paragraph(
+            f"rmpc-lmi defaults (W = 0.001 I4, eps = {region.eps:g}). At the initial state the "
+            f"LMI is feasible for W = w I4 up to w = {lw.w:.4g} (infeasible at "
+            f"{lw.w_infeasible:.4g}, {lw.n_solves} solves); {share}."
+        )
+    else:
+        doc.paragraph(
+            f"rmpc-lmi defaults (W = 0.001 I4, eps = {region.eps:g}); the run starts at rest, "
+            f"so there is no largest w at x0; {share}."
+        )
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
+    plot_feasibility_region(region, ax=ax)
+    doc.figure("feasibility.png", fig, "Where Theorem 1 is feasible in (phi, p), alpha_m = 0.")
 
 
 def write_comparison_report(comparison: Comparison, out_dir: str | Path) -> list[Path]:
