@@ -29,7 +29,16 @@ import numpy as np
 from finroll.errors import FinrollError, ParameterError, ScenarioError, UnknownNameError
 from finroll.plant.params import PRESETS, ShipParams, preset
 from finroll.plant.waves import IrregularSea, RegularWave, sea_state
-from finroll.units import from_deg, kn_to_ms, ms_to_kn, to_deg
+from finroll.scenario_schema import (
+    FILE_OF,
+    SI_OF,
+    check_type,
+    file_field,
+    key_path,
+    keyed_fields,
+    validate_section,
+)
+from finroll.units import to_deg
 
 if TYPE_CHECKING:
     from finroll.controllers.base import ControlProblem
@@ -48,70 +57,8 @@ __all__ = [
     "scenario_from_dict",
 ]
 
-_SI_OF = {"": float, "deg": from_deg, "deg/s": from_deg, "kn": kn_to_ms}
-_FILE_OF = {"": float, "deg": to_deg, "deg/s": to_deg, "kn": ms_to_kn}
 _REG, _SPEC, _BOTH = ("regular",), ("spectrum",), ("regular", "spectrum")
 _ALL = ("none", "regular", "spectrum")
-_WANT = {float: "a finite number", int: "an integer", bool: "true or false", str: "a string"}
-
-
-# fmt: off
-def _key(key: str, default: Any, rng: str = "", unit: str = "", kind: type = float,
-         choices: tuple[str, ...] | None = None, seas: tuple[str, ...] | None = None) -> Any:
-    """A field with its file ``key``, file ``unit``, ``kind`` and range ``rng`` ("(0, 60]")."""
-    lo, hi = (float(v) for v in rng[1:-1].split(",")) if rng else (-math.inf, math.inf)
-    bounds = rng[0] + rng[-1] if rng else "[]"
-    return field(default=default, metadata={"key": key, "kind": kind, "unit": unit, "lo": lo,
-                 "hi": hi, "bounds": bounds, "choices": choices, "seas": seas})
-# fmt: on
-
-
-def _keyed(obj_or_cls: Any) -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(obj_or_cls) if "key" in f.metadata]
-
-
-def _path(section: str, key: str) -> str:
-    return f"{section}.{key}" if section else key
-
-
-def _check_type(path: str, value: Any, kind: type) -> Any:
-    """Return ``value`` as ``kind`` or raise ScenarioError (a bool is not a number)."""
-    number = isinstance(value, int | float | np.integer | np.floating)
-    if isinstance(value, bool | np.bool_):
-        if kind is bool:
-            return bool(value)
-    elif kind is float and number and math.isfinite(value):
-        return float(value)
-    elif kind is int and isinstance(value, int | np.integer):
-        return int(value)
-    elif kind is str and isinstance(value, str):
-        return value
-    raise ScenarioError(f"{path}: expected {_WANT[kind]}, got {type(value).__name__} {value!r}")
-
-
-def _validate(obj: Any, section: str) -> None:
-    """Type and range checks of every keyed field of a section (ranges in file units)."""
-    for f in _keyed(obj):
-        m, value = f.metadata, getattr(obj, f.name)
-        path = _path(section, m["key"])
-        if value is None:
-            if f.default is not None:
-                raise ScenarioError(f"{path}: a value is required")
-            continue
-        value = _check_type(path, value, m["kind"])
-        object.__setattr__(obj, f.name, value)
-        if m["choices"] is not None and value not in m["choices"]:
-            allowed = ", ".join(repr(c) for c in m["choices"])
-            raise ScenarioError(f"{path} = {value!r} is not allowed: must be one of {allowed}")
-        if m["kind"] in (float, int):
-            shown = _FILE_OF[m["unit"]](value) if m["kind"] is float else value
-            lo, hi, (lb, hb) = m["lo"], m["hi"], m["bounds"]
-            tol = 1e-12 * max(1.0, abs(shown))  # a unit conversion may add an ulp
-            ok_lo = shown > lo if lb == "(" else shown >= lo - tol
-            ok_hi = shown < hi if hb == ")" else shown <= hi + tol
-            if not (ok_lo and ok_hi):
-                rng = f"{lb}{lo:g}, {hi:g}{hb}"
-                raise ScenarioError(f"{path} = {shown!r} is out of range: must be in {rng}")
 
 
 @dataclass(frozen=True)
@@ -129,19 +76,19 @@ class PlantSpec:
         ``overrides``; a mapping is accepted and normalised). Validated by ``ShipParams``.
     """
 
-    preset: str = _key("preset", "paper-consistent", kind=str, choices=tuple(PRESETS))
-    speed: float | None = _key("speed_kn", None, "(0, 60]", "kn")
+    preset: str = file_field("preset", "paper-consistent", kind=str, choices=tuple(PRESETS))
+    speed: float | None = file_field("speed_kn", None, "(0, 60]", "kn")
     overrides: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        _validate(self, "plant")
+        validate_section(self, "plant")
         items = dict(self.overrides).items()
         for name, value in items:
             path = f"plant.overrides.{name}"
             if name in ("speed", "name"):
                 raise ScenarioError(f"{path}: not an override (use plant.speed_kn or name)")
             if not isinstance(value, str):
-                _check_type(path, value, float)
+                check_type(path, value, float)
         object.__setattr__(self, "overrides", tuple(sorted(items)))
 
 
@@ -149,12 +96,12 @@ class PlantSpec:
 class InitialSpec:
     """``[initial]``: true initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad]."""
 
-    roll0: float = _key("roll0_deg", 0.0, "[-90, 90]", "deg")
-    rate0: float = _key("rate0_deg_s", 0.0, "[-90, 90]", "deg/s")
-    fin0: float = _key("fin0_deg", 0.0, "[-90, 90]", "deg")
+    roll0: float = file_field("roll0_deg", 0.0, "[-90, 90]", "deg")
+    rate0: float = file_field("rate0_deg_s", 0.0, "[-90, 90]", "deg/s")
+    fin0: float = file_field("fin0_deg", 0.0, "[-90, 90]", "deg")
 
     def __post_init__(self) -> None:
-        _validate(self, "initial")
+        validate_section(self, "initial")
 
 
 @dataclass(frozen=True)
@@ -178,25 +125,26 @@ class SeaSpec:
     """
 
     # fmt: off
-    type: str = _key("type", "none", kind=str, choices=_ALL)
-    period: float = _key("period_s", 15.0, "(0, 100]", seas=_REG)
-    slope_amplitude: float = _key("slope_amplitude_rad", 0.10, "[0, 0.5)", seas=_REG)
-    heading: float = _key("heading_deg", math.pi / 2, "[-360, 360]", "deg", seas=_BOTH)
-    moment_model: str | None = _key("moment_model", None, kind=str,
+    type: str = file_field("type", "none", kind=str, choices=_ALL)
+    period: float = file_field("period_s", 15.0, "(0, 100]", seas=_REG)
+    slope_amplitude: float = file_field("slope_amplitude_rad", 0.10, "[0, 0.5)", seas=_REG)
+    heading: float = file_field("heading_deg", math.pi / 2, "[-360, 360]", "deg", seas=_BOTH)
+    moment_model: str | None = file_field("moment_model", None, kind=str,
                                     choices=("paper", "froude-krylov"), seas=_BOTH)
-    spectrum: str = _key("spectrum", "jonswap", kind=str, choices=("jonswap", "ittc"), seas=_SPEC)
-    Hs: float | None = _key("Hs_m", None, "[0, 20]", seas=_SPEC)
-    Tp: float | None = _key("Tp_s", None, "(0, 30]", seas=_SPEC)
-    gamma: float = _key("gamma", 3.3, "[1, 7]", seas=_SPEC)
-    sea_state: int | None = _key("sea_state", None, "[4, 7]", kind=int, seas=_SPEC)
-    seed: int = _key("seed", 0, "[0, inf)", kind=int, seas=_SPEC)
-    n_components: int = _key("n_components", 200, "[100, 10000]", kind=int, seas=_SPEC)
-    omega_min: float = _key("omega_min_rad_s", 0.2, "(0, 10]", seas=_SPEC)
-    omega_max: float = _key("omega_max_rad_s", 3.0, "(0, 10]", seas=_SPEC)
+    spectrum: str = file_field("spectrum", "jonswap", kind=str, choices=("jonswap", "ittc"),
+                               seas=_SPEC)
+    Hs: float | None = file_field("Hs_m", None, "[0, 20]", seas=_SPEC)
+    Tp: float | None = file_field("Tp_s", None, "(0, 30]", seas=_SPEC)
+    gamma: float = file_field("gamma", 3.3, "[1, 7]", seas=_SPEC)
+    sea_state: int | None = file_field("sea_state", None, "[4, 7]", kind=int, seas=_SPEC)
+    seed: int = file_field("seed", 0, "[0, inf)", kind=int, seas=_SPEC)
+    n_components: int = file_field("n_components", 200, "[100, 10000]", kind=int, seas=_SPEC)
+    omega_min: float = file_field("omega_min_rad_s", 0.2, "(0, 10]", seas=_SPEC)
+    omega_max: float = file_field("omega_max_rad_s", 3.0, "(0, 10]", seas=_SPEC)
     # fmt: on
 
     def __post_init__(self) -> None:
-        _validate(self, "sea")
+        validate_section(self, "sea")
         if self.type == "spectrum" and self.omega_min >= self.omega_max:
             raise ScenarioError(
                 f"sea.omega_max_rad_s = {self.omega_max!r} must exceed sea.omega_min_rad_s"
@@ -232,13 +180,13 @@ class TruthSpec:
     ``fin_lift_rel`` scales ``lift_slope``. Each in [-0.5, 0.5].
     """
 
-    inertia_rel: float = _key("inertia_rel", 0.0, "[-0.5, 0.5]")
-    damping_rel: float = _key("damping_rel", 0.0, "[-0.5, 0.5]")
-    GM_rel: float = _key("GM_rel", 0.0, "[-0.5, 0.5]")
-    fin_lift_rel: float = _key("fin_lift_rel", 0.0, "[-0.5, 0.5]")
+    inertia_rel: float = file_field("inertia_rel", 0.0, "[-0.5, 0.5]")
+    damping_rel: float = file_field("damping_rel", 0.0, "[-0.5, 0.5]")
+    GM_rel: float = file_field("GM_rel", 0.0, "[-0.5, 0.5]")
+    fin_lift_rel: float = file_field("fin_lift_rel", 0.0, "[-0.5, 0.5]")
 
     def __post_init__(self) -> None:
-        _validate(self, "truth")
+        validate_section(self, "truth")
 
 
 @dataclass(frozen=True)
@@ -249,22 +197,22 @@ class NoiseSpec:
     :meth:`Scenario.replace` can take either by name.
     """
 
-    roll_std: float = _key("roll_std_deg", 0.0, "[0, 10]", "deg")
-    rate_std: float = _key("rate_std_deg_s", 0.0, "[0, 10]", "deg/s")
-    noise_seed: int = _key("seed", 0, "[0, inf)", kind=int)
+    roll_std: float = file_field("roll_std_deg", 0.0, "[0, 10]", "deg")
+    rate_std: float = file_field("rate_std_deg_s", 0.0, "[0, 10]", "deg/s")
+    noise_seed: int = file_field("seed", 0, "[0, inf)", kind=int)
 
     def __post_init__(self) -> None:
-        _validate(self, "noise")
+        validate_section(self, "noise")
 
 
 @dataclass(frozen=True)
 class AccessSpec:
     """``[controller]``: what a controller may know beyond its model (``preview``)."""
 
-    preview: bool = _key("preview", False, kind=bool)
+    preview: bool = file_field("preview", False, kind=bool)
 
     def __post_init__(self) -> None:
-        _validate(self, "controller")
+        validate_section(self, "controller")
 
 
 # fmt: off
@@ -300,11 +248,11 @@ class Scenario:
         Where the scenario came from (not compared).
     """
 
-    name: str = _key("name", "custom", kind=str)
-    description: str = _key("description", "", kind=str)
-    duration: float = _key("duration_s", 200.0, "(0, 604800]")
-    Ts: float = _key("Ts_s", 0.5, "(0, 10]")
-    transient: float = _key("transient_s", 0.0, "[0, inf)")
+    name: str = file_field("name", "custom", kind=str)
+    description: str = file_field("description", "", kind=str)
+    duration: float = file_field("duration_s", 200.0, "(0, 604800]")
+    Ts: float = file_field("Ts_s", 0.5, "(0, 10]")
+    transient: float = file_field("transient_s", 0.0, "[0, inf)")
     plant: PlantSpec = field(default_factory=PlantSpec)
     initial: InitialSpec = field(default_factory=InitialSpec)
     sea: SeaSpec = field(default_factory=SeaSpec)
@@ -314,7 +262,7 @@ class Scenario:
     source: str = field(default="<dict>", compare=False)
 
     def __post_init__(self) -> None:
-        _validate(self, "")
+        validate_section(self, "")
         for sec, cls in _SECTIONS.items():
             if not isinstance(getattr(self, sec), cls):
                 raise ScenarioError(f"{sec}: expected a {cls.__name__}")
@@ -439,12 +387,12 @@ class _Preview:
 def _emit(obj: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     sea_type = obj.type if isinstance(obj, SeaSpec) else None
-    for f in _keyed(obj):
+    for f in keyed_fields(obj):
         m, value = f.metadata, getattr(obj, f.name)
         if value is None or (m["seas"] is not None and sea_type not in m["seas"]):
             continue
         if m["unit"]:  # round away the ulp a unit conversion adds: 12 deg stays 12
-            value = float(f"{_FILE_OF[m['unit']](value):.15g}")
+            value = float(f"{FILE_OF[m['unit']](value):.15g}")
         out[m["key"]] = value
     return out
 
@@ -453,10 +401,10 @@ def _parse(cls: type, raw: Any, section: str) -> dict[str, Any]:
     """File keys of one section -> SI field values; unknown keys and bad types rejected."""
     if not isinstance(raw, Mapping):
         raise ScenarioError(f"{section or 'scenario'}: expected a table, got {raw!r}")
-    fields = {f.metadata["key"]: f for f in _keyed(cls)}
+    fields = {f.metadata["key"]: f for f in keyed_fields(cls)}
     where = ""
     if cls is SeaSpec:
-        sea_type = _check_type("sea.type", raw.get("type", "none"), str)
+        sea_type = check_type("sea.type", raw.get("type", "none"), str)
         if sea_type not in _ALL:
             raise ScenarioError(f"sea.type = {sea_type!r} is not allowed: must be one of {_ALL}")
         fields = {k: f for k, f in fields.items() if sea_type in (f.metadata["seas"] or _ALL)}
@@ -464,17 +412,17 @@ def _parse(cls: type, raw: Any, section: str) -> dict[str, Any]:
     extra = {PlantSpec: {"overrides"}, Scenario: set(_SECTIONS)}.get(cls, set())
     out: dict[str, Any] = {}
     for key, value in raw.items():
-        path = _path(section, key)
+        path = key_path(section, key)
         if key in extra:
             continue
         if key not in fields:
             known = sorted([*fields, *extra])
             close = difflib.get_close_matches(key, known, 1)
-            hint = f" (did you mean {_path(section, close[0])!r}?)" if close else ""
+            hint = f" (did you mean {key_path(section, close[0])!r}?)" if close else ""
             raise ScenarioError(f"unknown key {path!r}{where}{hint}; known: {', '.join(known)}")
         m = fields[key].metadata
-        value = _check_type(path, value, m["kind"])
-        out[fields[key].name] = _SI_OF[m["unit"]](value) if m["kind"] is float else value
+        value = check_type(path, value, m["kind"])
+        out[fields[key].name] = SI_OF[m["unit"]](value) if m["kind"] is float else value
     if cls is PlantSpec and "overrides" in raw:
         if not isinstance(raw["overrides"], Mapping):
             raise ScenarioError("plant.overrides: expected a table of ShipParams fields")
