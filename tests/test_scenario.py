@@ -175,6 +175,9 @@ def test_truth_changes_scale_exactly_the_right_fields():
     scaled = {"inertia": 1.1, "kp": 0.8, "kpp": 0.8, "c1": 1.3, "lift_slope": 0.6}
     for f in dataclasses.fields(ShipParams):
         want = getattr(c, f.name)
+        if isinstance(want, str):  # name, flow_sign: carried over unchanged
+            assert getattr(t, f.name) == want, f.name
+            continue
         if f.name in scaled:
             want *= scaled[f.name]
         assert getattr(t, f.name) == pytest.approx(want, rel=1e-15), f.name
