@@ -142,9 +142,17 @@ def _sizing(doc: Document, entries: list[dict[str, Any]]) -> None:
     top = max(e["fin_scale"] for e in entries)
     need = [f"{name}: {'not reached up to ' + f'{top:g}' if math.isinf(k) else f'{k:g}'}x"
             for name, k in needed_scale(entries).items()]  # fmt: skip
+    passive = [e for e in entries if e["controller"] == "passive"]
+    note = ""
+    if passive and passive[0]["nordforsk_pass"]:
+        note = (
+            " The passive ship already meets it (mean RMS roll "
+            f"{passive[0]['rms_roll_ss_deg_mean']:.2f} deg), so what the fin area buys is the "
+            "roll reduction in the table."
+        )
     doc.paragraph(
         "ss6, fin area scaled for model and truth alike. The fin area each formulation needs "
-        f"for a mean RMS roll <= {_LIMIT:g} deg: {'; '.join(need)}."
+        f"for a mean RMS roll <= {_LIMIT:g} deg: {'; '.join(need)}.{note}"
     )
     doc.table(["fin scale", "controller", "RMS roll [deg]", "roll reduction [%]",
                "at fin limit [%]", "NORDFORSK"],
