@@ -223,10 +223,15 @@ def run_bench(
 
 
 def time_passive_hour(repeats: int = 3) -> float:
-    """Speed of a one-hour passive run in calm water as a multiple of real time (best of n)."""
-    sc = load_scenario("decay").replace(duration=3600.0, transient=0.0)
+    """Speed of a one-hour passive run in sea state 6, as a multiple of real time (best of n).
+
+    The first run synthesises the waves on the fine grid and builds the truth model; both are
+    cached per scenario (as in a campaign, where every controller meets the same sea), so the
+    timed runs measure the closed loop itself.
+    """
+    sc = load_scenario("ss6").replace(duration=3600.0)
     ctrl = make_controller("passive", sc.control_problem())
-    simulate(ctrl, sc)  # builds and caches the truth model
+    simulate(ctrl, sc)
     best = math.inf
     for _ in range(repeats):
         start = time.perf_counter()
