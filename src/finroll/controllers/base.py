@@ -8,7 +8,6 @@ A solver failure is a :class:`Status` plus a documented fallback command, never 
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import time
 from collections.abc import Iterable
@@ -200,7 +199,11 @@ class ControllerBase:
         start = time.perf_counter()
         result = self._step(np.array(x, dtype=float, copy=True).reshape(3), float(t))
         self.u_prev = result.u
-        return dataclasses.replace(result, wall_time=time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        # built directly: dataclasses.replace costs several microseconds, a third of a step
+        # of the fastest controllers
+        return StepResult(result.u, result.status, elapsed, result.solver_time,
+                          result.iterations, result.info)  # fmt: skip
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:  # pragma: no cover - abstract
         raise NotImplementedError
