@@ -298,6 +298,18 @@ def _reject_unknown(changes: dict[str, Any]) -> None:
 # Presets ----------------------------------------------------------------------------------
 
 
+def _from_paper(data: PaperData) -> dict[str, float]:
+    """The fields both presets take from the paper's data unchanged."""
+    return {
+        "added_inertia_ratio": data.added_inertia_ratio,
+        "speed": data.speed,
+        "rho": data.rho,
+        "fin_area": data.fin_area,
+        "lift_slope": data.lift_slope,
+        "alpha_stall": data.alpha_stall,
+    }
+
+
 def paper_printed(data: PaperData = PAPER, **overrides: Any) -> ShipParams:
     """Table 3 as printed, with ``Delta`` = the mass in kg used as a force (notes 4.1)."""
     base = ShipParams(
@@ -307,14 +319,9 @@ def paper_printed(data: PaperData = PAPER, **overrides: Any) -> ShipParams:
         c3=data.c3,
         c5=data.c5,
         inertia=data.inertia_printed,
-        added_inertia_ratio=data.added_inertia_ratio,
         kp=data.kp_printed,
         kpp=data.kpp_printed,
-        speed=data.speed,
-        rho=data.rho,
-        fin_area=data.fin_area,
-        lift_slope=data.lift_slope,
-        alpha_stall=data.alpha_stall,
+        **_from_paper(data),
     )
     return base.replace(**overrides)
 
@@ -358,14 +365,9 @@ def paper_consistent(
         c3=c3,
         c5=c5,
         inertia=inertia,
-        added_inertia_ratio=data.added_inertia_ratio,
         kp=kp_decay,
         kpp=data.kpp_ratio * kp_decay,
-        speed=data.speed,
-        rho=data.rho,
-        fin_area=data.fin_area,
-        lift_slope=data.lift_slope,
-        alpha_stall=data.alpha_stall,
+        **_from_paper(data),
     )
     kp_given = "kp" in overrides
     out = base.replace(**overrides)
