@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 from finroll.controllers.base import Controller, Limits, Status
-from finroll.io import atomic_write_text
+from finroll.io import atomic_write_text, json_default
 from finroll.plant.model import TRUTH_SUBSTEPS, RollModel
 from finroll.plant.params import ShipParams
 from finroll.scenario import Scenario, SeaSpec, build_sea, load_scenario
@@ -145,7 +145,7 @@ class SimResult:
 
     def to_json(self, path: str | Path | None = None) -> str:
         """JSON text of :meth:`to_dict` (NaN as null); also written atomically to ``path``."""
-        text = json.dumps(self.to_dict(), default=_json_default)
+        text = json.dumps(self.to_dict(), default=json_default)
         if path is not None:
             atomic_write_text(Path(path), text)
         return text
@@ -196,16 +196,6 @@ def _listed(a: np.ndarray) -> list[Any]:
         obj[np.isnan(a)] = None
         return obj.tolist()
     return a.tolist()
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Status):
-        return obj.value
-    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
 
 
 @functools.lru_cache(maxsize=16)

@@ -7,10 +7,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from finroll.document import Document
 from finroll.figures import plot_series, plot_step_times, plot_wave_moment
+from finroll.io import json_default
 from finroll.plant.consistency import TABLE4, consistency_report, format_report
 from finroll.report import metrics_csv
 from finroll.reproduce import CONTROLLERS, RMPC_OPTIONS, TABLE4_ROW, Reproduction
@@ -226,13 +225,5 @@ def write_reproduction(rep: Reproduction, out_dir: str | Path) -> list[Path]:
         "feasibility": {k: v.to_dict() for k, v in rep.feasibility.items()},
         "consistency": [f.__dict__ for f in consistency_report()],
     }
-    doc.attach("results.json", json.dumps(payload, indent=2, default=_json_default) + "\n")
+    doc.attach("results.json", json.dumps(payload, indent=2, default=json_default) + "\n")
     return doc.write(out_dir)
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(type(obj).__name__)
