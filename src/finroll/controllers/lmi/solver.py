@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any
@@ -23,13 +23,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from finroll.controllers.base import Status
-from finroll.controllers.lmi.theorem1 import LMIData, Theorem1Variables, theorem1_constraints
+from finroll.controllers.lmi.theorem1 import LMIData, theorem1_constraints
 
 __all__ = [
     "CLARABEL_DEFAULTS",
     "INV_R2_CAP",
     "ORIGIN",
     "R_MIN",
+    "DirectClarabel",
     "LMISolution",
     "Theorem1",
     "status_from_cvxpy",
@@ -169,10 +170,13 @@ class Theorem1:
         self._T = data.state_scale.copy()
         self._T_inv = np.linalg.inv(self._T)
         self._su = data.input_scale
-        self._direct: _DirectClarabel | None = None
+        self._direct: DirectClarabel | None = None
         if backend == "direct" and self.solver == "CLARABEL":
+            v = self.variables
             try:
-                self._direct = _DirectClarabel(self)
+                self._direct = DirectClarabel(
+                    self.problem, self._params(), self._opts, (v.Q, v.Y, v.gamma, v.xi)
+                )
             except Exception:  # any extraction problem: fall back to the cvxpy path
                 self._direct = None
         self.backend_used = "direct" if self._direct is not None else "cvxpy"
@@ -282,18 +286,48 @@ class Theorem1:
         return self.problem.status, values, stats.solve_time, stats.num_iters
 
 
-class _DirectClarabel:
-    """Clarabel on cvxpy's canonical data, updated in place (see :class:`Theorem1`)."""
+class DirectClarabel:
+    """Clarabel on cvxpy's canonical data of a DPP problem, updated in place per solve.
 
-    def __init__(self, owner: Theorem1) -> None:
+    The parameters must enter only the right-hand side ``b`` of the conic form (as in
+    Theorem 1: ``b(theta) = b0 + G theta``, extracted here by probing cvxpy with each unit
+    ``theta``), so that each solve is ``update(b=)`` and ``solve`` with no cvxpy work; the
+    solution of ``variables`` is read from Clarabel's primal vector through the linear map
+    cvxpy's inverse reductions apply (extracted and checked once).
+
+    Parameters
+    ----------
+    problem : cvxpy.Problem
+        A DPP problem.
+    params : list of (cvxpy.Parameter, list of ndarray)
+        Each parameter with the basis of its entries; ``theta`` stacks their coefficients.
+    solver_opts : dict
+        Clarabel settings.
+    variables : sequence of cvxpy.Variable
+        The variables :meth:`solve` returns, concatenated (raveled) in this order.
+
+    Raises
+    ------
+    ValueError
+        The parameters enter ``A`` or ``c``, the recovery is not linear, or Clarabel does not
+        allow data updates with these settings (the caller then uses cvxpy's own path).
+    """
+
+    def __init__(
+        self,
+        problem: cp.Problem,
+        params: list[tuple[cp.Parameter, list[np.ndarray]]],
+        solver_opts: Mapping[str, Any],
+        variables: Sequence[cp.Variable],
+    ) -> None:
         import clarabel
         from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
             CLARABEL,
             dims_to_solver_cones,
         )
 
-        problem, params = owner.problem, owner._params()
-        solver_opts = {k: v for k, v in owner._opts.items()}
+        solver_opts = dict(solver_opts)
+        self._variables = tuple(variables)
 
         def canon(theta: np.ndarray) -> dict[str, Any]:
             k = 0
@@ -317,10 +351,9 @@ class _DirectClarabel:
         self.G = np.column_stack(cols)
         n = base["c"].size
         self._status_map = CLARABEL.STATUS_MAP
-        v = owner.variables
-        self.M = np.column_stack([self._unpack(np.eye(n)[j], v) for j in range(n)])
+        self.M = np.column_stack([self._unpack(np.eye(n)[j]) for j in range(n)])
         probe = np.random.default_rng(0).standard_normal(n)
-        if not np.allclose(self.M @ probe, self._unpack(probe, v), rtol=1e-12, atol=1e-12):
+        if not np.allclose(self.M @ probe, self._unpack(probe), rtol=1e-12, atol=1e-12):
             raise ValueError("variable recovery is not linear")
         settings = CLARABEL.parse_solver_opts(False, solver_opts)
         P = sp.csc_matrix((n, n))
@@ -330,19 +363,12 @@ class _DirectClarabel:
         if not self.solver.is_data_update_allowed():
             raise ValueError("Clarabel does not allow data updates with these settings")
 
-    def _unpack(self, x: np.ndarray, v: Theorem1Variables) -> np.ndarray:
+    def _unpack(self, x: np.ndarray) -> np.ndarray:
         raw = SimpleNamespace(
             x=x, z=None, s=None, status="Solved", obj_val=0.0, solve_time=0.0, iterations=0
         )
         primal = self._chain.invert(raw, self._inverse).primal_vars
-        return np.concatenate(
-            [
-                np.ravel(primal[v.Q.id]),
-                np.ravel(primal[v.Y.id]),
-                np.ravel(primal[v.gamma.id]),
-                np.ravel(primal[v.xi.id]),
-            ]
-        )
+        return np.concatenate([np.ravel(primal[v.id]) for v in self._variables])
 
     def solve(self, theta: np.ndarray) -> tuple[str, np.ndarray | None, float, int]:
         self.solver.update(b=self.b0 + self.G @ theta)
