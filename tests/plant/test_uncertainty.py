@@ -46,6 +46,7 @@ def test_corners_and_samples_span_the_box() -> None:
     assert values.shape == (50, 4) and np.all(np.abs(values) <= 0.2)
     assert values.min() < -0.15 and values.max() > 0.15  # uniform over the box
     assert parameter_set("samples", 0.2, samples=50, seed=3) == samples  # seeded
+    assert len(parameter_set("corners", 0.0)) == 1  # identical plants once
 
 
 @pytest.mark.parametrize(

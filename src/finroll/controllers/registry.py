@@ -261,6 +261,13 @@ _BUILTIN = (
         ("cvxpy", "clarabel"),
     ),
     ControllerSpec(
+        "rmpc-sat",
+        "finroll.controllers.lmi.saturation:SaturatedRobustMPC",
+        "saturation-aware LMI robust MPC: invariant ellipsoid of the saturated feedback, "
+        "auxiliary gain, per step (cvxpy + Clarabel)",
+        ("cvxpy", "clarabel"),
+    ),
+    ControllerSpec(
         "mpc-qp",
         "finroll.controllers.mpc.linear:LinearMPC",
         "linear MPC on the discrete linearisation, one QP per step (OSQP)",

@@ -99,6 +99,8 @@ def parameter_set(
 ) -> tuple[dict[str, float], ...]:
     """The plant changes of a named set; the nominal (all zero) is always the first.
 
+    Identical plants (every set at ``half_width = 0``) are given once.
+
     Parameters
     ----------
     kind : {"nominal", "extremes", "corners", "samples"}
@@ -112,6 +114,13 @@ def parameter_set(
     """
     kind = validate.choice("kind", kind, PARAMETER_SETS)
     h = validate.real("half_width", half_width, Interval(0.0, MAX_CHANGE))
+    unique: dict[tuple[float, ...], dict[str, float]] = {}
+    for change in _changes(kind, h, samples, seed):
+        unique.setdefault(tuple(change.values()), change)
+    return tuple(unique.values())
+
+
+def _changes(kind: str, h: float, samples: int, seed: int) -> tuple[dict[str, float], ...]:
     nominal = _change((0.0, 0.0, 0.0, 0.0))
     if kind == "nominal":
         return (nominal,)

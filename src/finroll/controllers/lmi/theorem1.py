@@ -45,6 +45,7 @@ import numpy as np
 import scipy.linalg
 
 from finroll import validate
+from finroll.controllers.lmi.blocks import cost_lmi
 from finroll.errors import ParameterError
 from finroll.validate import POSITIVE
 
@@ -239,23 +240,7 @@ def theorem1_constraints(
     gamma = cp.Variable(name="gamma_hat")
     xi = cp.Variable(name="xi_hat")
 
-    a = np.sqrt(1.0 + d.eps)
-    b = np.sqrt(1.0 + 1.0 / d.eps)
-    AQBY = a * (At @ Q + Bt @ Y)
-    WZ = b * (Wt @ cp.vstack([Q, Y]))
-    QxQ = Qx_half @ Q
-    RY = ru_half * Y
-    z = np.zeros
-    g1 = cp.reshape(gamma, (1, 1), order="C")
-    lmi36 = cp.bmat(
-        [
-            [Q, AQBY.T, WZ.T, QxQ.T, RY.T],
-            [AQBY, Q, z((3, 4)), z((3, 3)), z((3, 1))],
-            [WZ, z((4, 3)), xi * np.eye(4), z((4, 3)), z((4, 1))],
-            [QxQ, z((3, 3)), z((3, 4)), gamma * np.eye(3), z((3, 1))],
-            [RY, z((1, 3)), z((1, 4)), z((1, 3)), g1],
-        ]
-    )
+    lmi36 = cost_lmi(At, Bt, Wt, Qx_half, ru_half, d.eps, Q, Y, gamma, xi)
     xcol = cp.reshape(x_hat, (3, 1), order="C")
     lmi35 = cp.bmat([[np.ones((1, 1)), xcol.T], [xcol, Q]])
     ub = cp.reshape((d.u_max / su) ** 2 * inv_r2, (1, 1), order="C")
