@@ -280,6 +280,13 @@ _BUILTIN = (
         ("casadi",),
     ),
     ControllerSpec(
+        "mpc-multistage",
+        "finroll.controllers.mpc.multistage:MultistageMPC",
+        "multi-stage robust MPC: one horizon per plant of a parameter set, a shared first "
+        "move (CasADi + IPOPT)",
+        ("casadi",),
+    ),
+    ControllerSpec(
         "nmpc-rti",
         "finroll.controllers.mpc.nmpc_rti:RealTimeIterationMPC",
         "nonlinear MPC by real-time iteration: one SQP step per sample (OSQP)",

@@ -37,6 +37,7 @@ __all__ = [
     "NonlinearMPC",
     "NonlinearMPCOptions",
     "gauss_newton_hessian",
+    "ipopt_solver_options",
     "ipopt_status",
 ]
 
@@ -117,6 +118,26 @@ def gauss_newton_hessian(w: ca.SX, p: ca.SX, cost: ca.SX, g: ca.SX, n_dynamics: 
     )
 
 
+def ipopt_solver_options(
+    o: NonlinearMPCOptions, warm_start: bool, exact_hessian: bool
+) -> dict[str, Any]:
+    """CasADi ``nlpsol`` options of the NMPCs' IPOPT: the iteration limit (at most
+    :data:`GN_MAX_ITER` for the Gauss-Newton solve), :data:`_LEAN_OPTIONS`, the warm-start
+    options when ``warm_start``; no ``hess_lag`` (the caller adds the Gauss-Newton one)."""
+    max_iter = o.max_iter if exact_hessian else min(o.max_iter, GN_MAX_ITER)
+    ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": max_iter}
+    ipopt.update(_LEAN_OPTIONS)
+    if warm_start:
+        ipopt.update(_WARM_OPTIONS)
+    return {  # casadi takes a mapping of option values
+        "expand": True,
+        "print_time": False,
+        "record_time": True,
+        "calc_lam_p": False,
+        "ipopt": ipopt,
+    }
+
+
 def ipopt_status(return_status: str, violation: float, u0: float) -> Status:
     """Map IPOPT's ``return_status`` to a :class:`Status`.
 
@@ -166,6 +187,8 @@ class NonlinearMPC(ControllerBase):
     ----------
     options : NonlinearMPCOptions
     mpc : MPCProblem
+    last_solution : ndarray or None
+        IPOPT's primal vector of the last step (None after reset).
 
     Notes
     -----
@@ -194,9 +217,11 @@ class NonlinearMPC(ControllerBase):
         self._lbg = np.concatenate([zeros, np.full(N, -du), np.full(N, -inf), np.full(N, -stall)])
         self._ubg = np.concatenate([zeros, np.full(N, du), np.full(N, stall), np.full(N, inf)])
         self._g_shift = mpc.row_shift(3)
+        self._lbx, self._ubx, self._z_shift = mpc.lbx, mpc.ubx, mpc.z_shift
         self._alpha_e_map = problem.model.alpha_e_fn.map(N)
         self._plan = Plan()
         self._warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.last_solution: np.ndarray | None = None
 
     def _exact_solver(self) -> ca.Function:
         """The exact-Hessian NLP solver, built at its first use (a Gauss-Newton failure)."""
@@ -237,18 +262,7 @@ class NonlinearMPC(ControllerBase):
         )
         w, p = ca.vertcat(ca.vec(X), U.T, S.T), ca.vertcat(x0, u_prev, d.T)
         g = ca.vertcat(dyn, rate, (alpha_e - S).T, (alpha_e + S).T)
-        max_iter = o.max_iter if exact_hessian else min(o.max_iter, GN_MAX_ITER)
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": max_iter}
-        ipopt.update(_LEAN_OPTIONS)
-        if mpc.warm_start:
-            ipopt.update(_WARM_OPTIONS)
-        opts: dict[str, Any] = {  # casadi takes a mapping of option values
-            "expand": True,
-            "print_time": False,
-            "record_time": True,
-            "calc_lam_p": False,
-            "ipopt": ipopt,
-        }
+        opts = ipopt_solver_options(o, mpc.warm_start, exact_hessian)
         if not exact_hessian:
             opts["hess_lag"] = gauss_newton_hessian(w, p, cost, g, mpc.n_x)
         return ca.nlpsol("nmpc_ipopt", "ipopt", {"x": w, "p": p, "f": cost, "g": g}, opts)
@@ -259,6 +273,7 @@ class NonlinearMPC(ControllerBase):
         self._plan.clear()
         self._warm = None
         self._exact_steps = 0
+        self.last_solution = None
 
     def _cold_guess(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         N = self.mpc.N
@@ -270,14 +285,18 @@ class NonlinearMPC(ControllerBase):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The next solve's start: this solution shifted, or after a failure the last start
         shifted (None before any)."""
-        z_shift, g_shift = self.mpc.z_shift, self._g_shift
+        z_shift, g_shift = self._z_shift, self._g_shift
         if failed:
             if self._warm is None:
                 return None
             w_prev, lam_x, lam_g = self._warm
             return w_prev[z_shift], lam_x[z_shift], lam_g[g_shift]
         lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
-        return self.mpc.shift_primal(w), lam_x[z_shift], lam_g[g_shift]
+        return self._shift_primal(w), lam_x[z_shift], lam_g[g_shift]
+
+    def _shift_primal(self, w: np.ndarray) -> np.ndarray:
+        """The solution shifted one stage, the new tail from the LQR law."""
+        return self.mpc.shift_primal(w)
 
     def _alpha_e(self, X: np.ndarray) -> np.ndarray:
         return np.asarray(self._alpha_e_map(X.T)).ravel()
@@ -286,7 +305,7 @@ class NonlinearMPC(ControllerBase):
         mpc = self.mpc
         p = np.concatenate([x, [self.u_prev], mpc.wave_moment(t)])
         w0, lam_x0, lam_g0 = self._cold_guess(x) if self._warm is None else self._warm
-        args = {"x0": w0, "p": p, "lbx": mpc.lbx, "ubx": mpc.ubx, "lbg": self._lbg}
+        args = {"x0": w0, "p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._lbg}
         args.update(ubg=self._ubg, lam_x0=lam_x0, lam_g0=lam_g0)
         solver_time, iterations, hessian = 0.0, 0, "exact"
         if self._exact_steps > 0:
@@ -306,6 +325,7 @@ class NonlinearMPC(ControllerBase):
             iterations += int(stats["iter_count"])
             hessian = "exact"
         w = np.asarray(sol["x"]).ravel()
+        self.last_solution = w
         g = np.asarray(sol["g"]).ravel()
         violation = float(max(np.max(self._lbg - g), np.max(g - self._ubg), 0.0))
         status = ipopt_status(stats["return_status"], violation, float(w[mpc.iu[0]]))
