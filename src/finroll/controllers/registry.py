@@ -287,6 +287,13 @@ _BUILTIN = (
         ("casadi",),
     ),
     ControllerSpec(
+        "mpc-tube",
+        "finroll.controllers.mpc.tube:TubeMPC",
+        "tube MPC: the nominal linear MPC with its bounds tightened by the error set of a "
+        "parameter set (CasADi + IPOPT)",
+        ("casadi",),
+    ),
+    ControllerSpec(
         "nmpc-rti",
         "finroll.controllers.mpc.nmpc_rti:RealTimeIterationMPC",
         "nonlinear MPC by real-time iteration: one SQP step per sample (OSQP)",

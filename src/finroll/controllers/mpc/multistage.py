@@ -31,6 +31,7 @@ rows (the shared first once), the upper and the lower stall rows.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import casadi as ca
@@ -48,6 +49,7 @@ from finroll.controllers.mpc.problem import MPCProblem, shift_index, terminal_co
 from finroll.controllers.options import options_class
 from finroll.controllers.plant_set import plant_set_options, plants_of
 from finroll.plant.model import RollModel
+from finroll.plant.uncertainty import perturbed
 
 __all__ = ["MultistageMPC", "MultistageMPCOptions", "ScenarioTree"]
 
@@ -78,7 +80,10 @@ class ScenarioTree:
     problem : ControlProblem
     mpc : MPCProblem
         The nominal problem (weights, limits, horizon).
-    options : MultistageMPCOptions
+    changes : sequence of dict
+        The plant change of each branch (:mod:`finroll.plant.uncertainty`), the nominal first.
+    nonlinear : bool
+        Predict with each plant's nonlinear map (else its discrete linearisation).
 
     Attributes
     ----------
@@ -96,14 +101,19 @@ class ScenarioTree:
     """
 
     def __init__(
-        self, problem: ControlProblem, mpc: MPCProblem, options: MultistageMPCOptions
+        self,
+        problem: ControlProblem,
+        mpc: MPCProblem,
+        changes: Sequence[Mapping[str, float]],
+        nonlinear: bool,
     ) -> None:
-        self.changes, plants = plants_of(problem.params, options)
+        self.changes = tuple(dict(c) for c in changes)
+        plants = [perturbed(problem.params, c) for c in self.changes]
         self.models = tuple(RollModel(p) for p in plants)
         self.linear = tuple(ControlProblem(p, Ts=problem.Ts).linear for p in plants)
         pk = [terminal_cost(lin.A, lin.B, mpc.Q, mpc.R) for lin in self.linear]
         self.P, self.K = tuple(p for p, _ in pk), tuple(k for _, k in pk)
-        self.S, self.mpc, self.nonlinear = len(plants), mpc, options.model == "nonlinear"
+        self.S, self.mpc, self.nonlinear = len(plants), mpc, nonlinear
         N = mpc.N
         self._w_blocks = [(N + 1, 3), (N, 1), (N, 1)] + [(N + 1, 3), (N - 1, 1), (N, 1)] * (
             self.S - 1
@@ -246,14 +256,19 @@ class MultistageMPC(NonlinearMPC):
     """
 
     name = "mpc-multistage"
-    Options = MultistageMPCOptions
+    Options: type[NonlinearMPCOptions] = MultistageMPCOptions
 
     def __init__(self, problem: ControlProblem, **options: Any) -> None:
         o = self.Options.parse(self.name, options)
-        self.tree = ScenarioTree(problem, MPCProblem.build(o, problem), o)
+        self.tree = self._make_tree(problem, MPCProblem.build(o, problem), o)
         super().__init__(problem, **options)
         self._lbx, self._ubx, self._lbg, self._ubg = self.tree.bounds()
         self._z_shift, self._g_shift = self.tree.z_shift, self.tree.g_shift
+
+    def _make_tree(self, problem: ControlProblem, mpc: MPCProblem, o: Any) -> ScenarioTree:
+        """The tree of the options' parameter set and prediction model."""
+        changes, _ = plants_of(problem.params, o)
+        return ScenarioTree(problem, mpc, changes, o.model == "nonlinear")
 
     def _build(  # type: ignore[override]  # an instance method: it needs the tree
         self,
