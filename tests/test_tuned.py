@@ -14,7 +14,17 @@ from finroll.scenario import load_scenario
 from finroll.simulation.comparison import run_comparison
 from finroll.tuned import has_weights, load_tuned, run_options, with_scenario_weights
 
-OPTIMAL = {"lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "rmpc-lmi", "rmpc-offline"}
+OPTIMAL = {
+    "lqr",
+    "mpc-qp",
+    "nmpc-ipopt",
+    "nmpc-rti",
+    "mpc-multistage",
+    "mpc-tube",
+    "rmpc-lmi",
+    "rmpc-offline",
+    "rmpc-sat",
+}
 TUNED = """# finroll tune
 [tune]
 scenario = "paper"

@@ -3,7 +3,8 @@
 A knob is a single number that moves a controller along its trade-off between roll and fin
 effort, with everything else held at a good base:
 
-``rho`` (lqr, mpc-qp, nmpc-ipopt, nmpc-rti, rmpc-lmi, rmpc-offline)
+``rho`` (lqr, mpc-qp, nmpc-ipopt, nmpc-rti, mpc-multistage, mpc-tube, rmpc-lmi,
+rmpc-offline, rmpc-sat)
     The option ``rho`` on ``weights = "bryson"`` (:mod:`finroll.controllers.weights`): the
     input weight ``R = rho / alpha_sat^2`` against the roll rate weighted by its admissible
     range ``p_max = omega_n phi_max`` (``phi_max`` = 1 deg), roll angle and fin angle state
@@ -79,12 +80,14 @@ _RHO_IRREGULAR = _grid(-3.0, 2.5, 12)
 KNOBS: dict[str, EffortKnob] = {
     **{
         name: EffortKnob("rho", _RHO_REGULAR, _RHO_IRREGULAR, "smaller", _BRYSON)
-        for name in ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti")
+        for name in ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "mpc-multistage", "mpc-tube")
     },
     **{
         name: EffortKnob("rho", _grid(-2.0, 3.0, 6), _RHO_IRREGULAR, "smaller", _BRYSON)
         for name in ("rmpc-lmi", "rmpc-offline")
     },
+    # saturation-aware: its front rises, then overdrives (a relay) within the MPCs' grid
+    "rmpc-sat": EffortKnob("rho", _RHO_REGULAR, _RHO_IRREGULAR, "smaller", _BRYSON),
     "pid": EffortKnob(
         "gain_scale", _grid(-2.0, 1.0, 7), _grid(math.log10(0.03), 1.0, 11), "larger"
     ),
