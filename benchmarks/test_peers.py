@@ -52,6 +52,32 @@ def test_do_mpc_collocation_differs_by_its_discretisation_only(do_mpc, problem, 
     assert gap > 1e-7  # another discretisation, not the same NLP in disguise
 
 
+def test_do_mpc_multistage_is_mpc_multistages_tree(do_mpc, problem, paper, quick):
+    """The same scenario tree (nominal and two extremes, one shared move): the first moves
+    agree to IPOPT's accuracy."""
+    gap = _gap("do-mpc-multistage", problem, paper, 5 if quick else 40)
+    assert gap <= PAIR["do-mpc-multistage"].tolerance
+
+
+def test_the_peers_parametric_map_is_each_perturbed_plants_map(problem) -> None:
+    """do-mpc's model with the plant changes as parameters, against RollModel of each plant
+    (to rounding: the same moments, the same RK4)."""
+    from finroll.plant.model import RollModel
+    from finroll.plant.uncertainty import FIELDS, parameter_set, perturbed
+    from finroll.studies.multistage_peer import parametric_exact_lag
+
+    F = parametric_exact_lag(problem.params, problem.Ts)
+    rng = np.random.default_rng(3)
+    z = rng.uniform(-1, 1, (200, 5)) * np.array([0.35, 0.17, 0.35, 0.35, 1e8])
+    for change in parameter_set("corners", 0.2):
+        G = RollModel(perturbed(problem.params, change)).discrete_exact_lag(problem.Ts)
+        theta = [change[f] for f in FIELDS]
+        for x1, x2, x3, u, d in z:
+            a = np.asarray(F([x1, x2, x3], u, d, theta)).ravel()
+            b = np.asarray(G([x1, x2, x3], u, d)).ravel()
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+
+
 def test_python_control_mpc_solves_mpc_qps_problem(problem, paper, quick):
     assert _gap("python-control-mpc", problem, paper, 4 if quick else 10) <= 2e-3
 
@@ -60,10 +86,10 @@ def test_rebuilt_lmi_solves_rmpc_lmis_problem(problem, paper, quick):
     assert _gap("rmpc-naive", problem, paper, 5 if quick else 40) <= 1e-3
 
 
-@pytest.mark.parametrize("group", ["nmpc", "qp", "lmi"])
+@pytest.mark.parametrize("group", ["nmpc", "qp", "lmi", "multistage"])
 def test_lockstep_group(benchmark, group, paper, quick):
     """One lockstep run of a group (checks first); every first move check must pass."""
-    if group == "nmpc":
+    if group in ("nmpc", "multistage"):
         pytest.importorskip("do_mpc", reason="do-mpc not installed: pip install 'finroll[peers]'")
     steps = 4 if quick else None
     bench = benchmark.pedantic(

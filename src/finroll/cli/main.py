@@ -264,6 +264,15 @@ def _study_list(text: str) -> list[str]:
     return names
 
 
+def _peer_groups(text: str) -> list[str]:
+    from finroll.studies.peer_bench import GROUPS
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names or any(n not in GROUPS for n in names):
+        raise argparse.ArgumentTypeError(f"choose from {', '.join(GROUPS)}")
+    return names
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="finroll", description="Ship roll stabilisation with active fins.")
     parser.add_argument("--version", action="version", version=f"finroll {__version__}")
@@ -313,6 +322,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="table and targets as JSON ('-': stdout)")
     p.add_argument("--peers", action="store_true", help="time against do-mpc, python-control")
     p.add_argument("--repeats", type=positive_int, default=1, help="--peers: lockstep runs")
+    p.add_argument(
+        "--peer-groups",
+        type=_peer_groups,
+        default=None,
+        metavar="G,...",
+        help="--peers: only these groups (nmpc, qp, lmi, multistage; default all)",
+    )
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("at-sea", help="irregular seas, robustness and fin sizing studies")

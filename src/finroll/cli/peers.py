@@ -10,7 +10,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from finroll.cli.bench_print import print_table, print_targets
-from finroll.studies.peer_bench import LoopTiming, peer_targets, run_peer_bench
+from finroll.studies.peer_bench import GROUPS, LoopTiming, peer_targets, run_peer_bench
 
 __all__ = ["cmd_peers"]
 
@@ -18,10 +18,13 @@ __all__ = ["cmd_peers"]
 def cmd_peers(args: Any, out: TextIO, write_json: Callable[[Any, str], None]) -> int:
     """``finroll bench --peers``: checks, lockstep rows per run, targets; exit 1 on a wrong peer.
 
-    ``args`` carries ``scenario``, ``steps``, ``repeats`` and ``json`` (see ``finroll bench``).
+    ``args`` carries ``scenario``, ``steps``, ``repeats``, ``peer_groups`` and ``json`` (see
+    ``finroll bench``).
     """
+    groups = getattr(args, "peer_groups", None)
     bench = run_peer_bench(
         args.scenario,
+        groups=groups if groups is not None else tuple(GROUPS),
         repeats=args.repeats,
         steps=args.steps,
         progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),

@@ -38,6 +38,7 @@ from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import simulate
 from finroll.simulation.truth import TruthStep, truth_model, wave_grid
 from finroll.studies.bench import TargetCheck
+from finroll.studies.multistage_peer import DoMPCMultistage
 from finroll.studies.peers import DoMPC, PythonControlMPC, do_mpc_available
 from finroll.tuned import with_scenario_weights
 
@@ -96,6 +97,14 @@ PAIRS: tuple[Pair, ...] = (
         check_steps=10,
     ),
     Pair(
+        "do-mpc-multistage",
+        "mpc-multistage",
+        DoMPCMultistage,
+        1e-6,
+        "the same scenario tree (3 branches, one shared move); IPOPT's tol 1e-8 leaves the "
+        "first move converged to ~4e-7 rad",
+    ),
+    Pair(
         "rmpc-naive",
         "rmpc-lmi",
         NaiveRobustMPC,
@@ -110,10 +119,11 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "nmpc": ("nmpc-ipopt", "nmpc-rti", "do-mpc-collocation", "do-mpc-discrete"),
     "qp": ("mpc-qp", "python-control-mpc"),
     "lmi": ("rmpc-lmi", "rmpc-offline", "rmpc-naive"),
+    "multistage": ("mpc-multistage", "nmpc-ipopt", "do-mpc-multistage"),
 }
 
 #: Samples timed per group by default (python-control's SLSQP takes ~0.35 s per step).
-DEFAULT_STEPS = {"nmpc": 400, "qp": 100, "lmi": 400}
+DEFAULT_STEPS = {"nmpc": 400, "qp": 100, "lmi": 400, "multistage": 400}
 
 
 def controller_factory(name: str) -> Factory:
@@ -278,6 +288,8 @@ _SPEEDUPS = (
     ("mpc-qp faster than python-control", "python-control-mpc", "mpc-qp", 500.0),
     ("rmpc-offline faster than rmpc-lmi", "rmpc-lmi", "rmpc-offline", 100.0),
     ("rmpc-lmi faster than the rebuilt LMI", "rmpc-naive", "rmpc-lmi", 4.0),
+    ("mpc-multistage faster than do-mpc (multi-stage)", "do-mpc-multistage", "mpc-multistage", 2.0),
+    ("mpc-multistage within 4x of nmpc-ipopt", "nmpc-ipopt", "mpc-multistage", 0.25),
 )
 
 
@@ -346,7 +358,7 @@ def run_peer_bench(
     for g in groups:
         if g not in GROUPS:
             raise ValueError(f"unknown peer group {g!r}; known: {', '.join(GROUPS)}")
-        if g == "nmpc" and not do_mpc_available():
+        if g in ("nmpc", "multistage") and not do_mpc_available():
             bench.skipped[g] = "do-mpc is not installed: pip install 'finroll[peers]'"
             continue
         built[g] = {name: controller_factory(name)(problem) for name in GROUPS[g]}
