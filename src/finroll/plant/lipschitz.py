@@ -159,6 +159,7 @@ def lipschitz_bound(
     n_verify: int = 100_000,
     margin: float = 1.05,
     seed: int = 0,
+    fin_cost: float = 1.0,
 ) -> LipschitzBound:
     """Estimate W (diagonal 4x4) and a scalar w bounding the remainder on ``region``.
 
@@ -176,6 +177,13 @@ def lipschitz_bound(
         Safety factor >= 1 on ``W^2`` and ``w^2``.
     seed : int
         Seed of the fitting samples (verification uses ``seed + 1``).
+    fin_cost : float
+        Factor >= 1 on the fin angle's and the command's terms (``v_3 alpha_m,max^2``,
+        ``v_4 u_max^2``) of the LP's objective. The diagonal fit is not unique: a cross term
+        such as ``p u`` (the flow angle and the fin angle meet in the lift curve) can be
+        bounded through the roll-rate weight or through the fin's; a large factor puts such
+        terms on roll and roll rate, which is what a controller whose fin is always within
+        its range while its gain is not (a saturated one) wants.
 
     Returns
     -------
@@ -186,12 +194,18 @@ def lipschitz_bound(
     region = Region() if region is None else region
     if not (np.isfinite(margin) and margin >= 1.0):
         raise ParameterError("margin", margin, "a finite number >= 1")
+    if not (np.isfinite(fin_cost) and fin_cost >= 1.0):
+        raise ParameterError("fin_cost", fin_cost, "a finite number >= 1")
     rng = np.random.default_rng(seed)
     z = np.vstack([region.corners(), region.sample(n_fit, rng)])
     r2 = np.sum(remainder(model, Ts, z) ** 2, axis=1)
     z2 = z**2
     lp = optimize.linprog(
-        c=region.upper**2, A_ub=-z2, b_ub=-r2, bounds=[(0, None)] * 4, method="highs"
+        c=region.upper**2 * np.array([1.0, 1.0, fin_cost, fin_cost]),
+        A_ub=-z2,
+        b_ub=-r2,
+        bounds=[(0, None)] * 4,
+        method="highs",
     )
     if lp.status != 0:  # pragma: no cover - the LP is always feasible (v large enough)
         raise RuntimeError(f"Lipschitz LP failed: {lp.message}")

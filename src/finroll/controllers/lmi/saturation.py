@@ -65,10 +65,12 @@ _PLANTS = plant_set_options("nominal", "whose plants the LMIs (36) are posed for
 class SaturatedRobustMPCOptions(LMIOptions):
     """Options of ``rmpc-sat``: Theorem 1's, the parameter set, and ``verify``.
 
-    ``W`` defaults to ``"lipschitz"`` (the bound the model backs, largest over the plants of
-    the set) rather than the paper's 0.001 I4: the paper's weight on the command, times
-    ``sqrt(1 + 1/eps)``, costs a gain that saturates as much as the fin can move on
-    ``paper-consistent``. ``u_max`` is also where the command saturates.
+    ``W`` defaults to ``"lipschitz"``: the bound the model backs, largest over the plants of
+    the set, fitted with the fin's cross terms on roll and roll rate (:data:`FIN_COST`).
+    Any weight on the fin angle or the command caps the gain: the S-procedure sees the
+    unsaturated ``F x`` at the LDI's vertex (the paper's 0.001 I4, times ``sqrt(1 +
+    1/eps)``, keeps ``F`` near ``[0.4, -6.2, 0]`` whatever ``rho``). ``u_max`` is also where
+    the command saturates.
     """
 
     W: Any = opt.option(
@@ -85,10 +87,18 @@ class SaturatedRobustMPCOptions(LMIOptions):
     verify: bool = opt.flag(True, "Check every solution in numpy (check_saturated).")
 
 
+#: The Lipschitz fit's cost factor on the fin angle's and the command's weights
+#: (:func:`~finroll.plant.lipschitz.lipschitz_bound`): the remainder's cross terms go on roll
+#: and roll rate, whose weights do not grow with the gain F (the fin's do: the LDI's vertex
+#: ``F x`` is unsaturated). On paper-printed it turns diag(0.0031, 0.0049, 0, 0.0025) into
+#: diag(0.0030, 0.0072, 0, 0), which holds as well on the fresh samples.
+FIN_COST = 1e4
+
+
 @lru_cache(maxsize=64)
 def _lipschitz_W(params: ShipParams, region: Region | None, Ts: float) -> np.ndarray:
-    """The Lipschitz bound's W of one plant (cached: a few seconds each)."""
-    return lipschitz_bound(params, region, Ts=Ts).W
+    """The Lipschitz bound's W of one plant, fin terms on the states (cached: seconds each)."""
+    return lipschitz_bound(params, region, Ts=Ts, fin_cost=FIN_COST).W
 
 
 class SaturatedRobustMPC(ControllerBase):
