@@ -129,3 +129,17 @@ def test_holds_means_no_sample_past_either_bound(ratio_W, ratio_w, holds):
         worst_ratio_w=ratio_w,
     )
     assert bound.holds is holds and bound.to_dict()["holds"] is holds
+
+
+def test_fin_cost_moves_the_fin_terms_onto_roll_and_roll_rate():
+    """rmpc-sat's fit: no weight on alpha_m or u, the bound still holds on the fresh samples,
+    and its value at the region's corner cannot be below the cheapest fit's."""
+    params = preset("paper-printed")
+    cheapest = lipschitz_bound(params, n_fit=20_000, n_verify=20_000)
+    fin_free = lipschitz_bound(params, n_fit=20_000, n_verify=20_000, fin_cost=1e4)
+    assert fin_free.holds
+    assert fin_free.W[2, 2] <= 1e-6 and fin_free.W[3, 3] <= 1e-6
+    corner = Region().upper
+    assert np.sum((fin_free.W @ corner) ** 2) >= np.sum((cheapest.W @ corner) ** 2) * (1 - 1e-9)
+    with pytest.raises(ParameterError, match="fin_cost"):
+        lipschitz_bound(params, fin_cost=0.5)

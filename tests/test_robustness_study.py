@@ -1,0 +1,105 @@
+"""The "what does robustness cost" table: its statistics, readings, targets and the tool."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from finroll.studies import robustness as rb
+
+
+def _row(u: int, rr: float, fin: float, ae: float, status: str = "ok") -> dict:
+    return {
+        "uncertainty": u,
+        "status": status,
+        "roll_reduction_pct": rr,
+        "rms_fin_deg": fin,
+        "max_alpha_e_deg": ae,
+        "time_at_angle_limit_pct": 10.0 * u,
+        "step_wall_ms_p50": 1.0 + u,
+    }
+
+
+def test_point_statistics_over_the_plants() -> None:
+    rows = [_row(0, 20.0, 8.0, 30.0), _row(1, 12.0, 9.0, 36.5), _row(2, 16.0, 7.0, 37.0)]
+    s = rb.point_stats(rows, stall_deg=35.5)
+    assert s["nominal_rms_fin_deg"] == 8.0 and s["nominal_roll_reduction_pct"] == 20.0
+    assert s["worst_roll_reduction_pct"] == 12.0 and s["mean_roll_reduction_pct"] == 16.0
+    assert s["stall_violations"] == 2 and s["stall_worst_excess_deg"] == pytest.approx(1.5)
+    assert s["time_at_fin_limit_pct"] == pytest.approx(10.0) and s["step_ms_p50"] == 2.0
+    failed = rb.point_stats([_row(0, 20.0, 8.0, 30.0), _row(1, 0, 0, 0, "capsized")], 35.5)
+    assert failed["failed"] == 1 and failed["worst_roll_reduction_pct"] == 20.0
+
+
+def _point(value: float, fin: float, worst: float, violations: int = 0) -> dict:
+    return {
+        "value": value,
+        "failed": 0,
+        "nominal_rms_fin_deg": fin,
+        "worst_roll_reduction_pct": worst,
+        "mean_roll_reduction_pct": worst + 2.0,
+        "time_at_fin_limit_pct": fin,
+        "step_ms_p50": 1.0,
+        "stall_violations": violations,
+        "stall_worst_excess_deg": float(violations),
+    }
+
+
+def test_equal_fin_interpolates_between_the_bracketing_knob_values() -> None:
+    pts = [_point(100.0, 4.0, 5.0), _point(10.0, 8.0, 9.0), _point(1.0, 12.0, 13.0, 1)]
+    q = rb.at_equal_fin(pts, 10.0)
+    assert q is not None and q["knob_between"] == [10.0, 1.0]
+    assert q["worst_roll_reduction_pct"] == pytest.approx(11.0)  # halfway from 9 to 13
+    assert q["mean_roll_reduction_pct"] == pytest.approx(13.0)
+    assert q["stall_violations"] == 1  # the larger of the two
+    assert rb.at_equal_fin(pts, 14.0) is None  # no extrapolation
+    best = rb.best_point(pts)
+    assert best is not None and best["value"] == 10.0  # the best without a violation
+
+
+def test_the_targets_compare_with_mpc_qp_at_equal_fin() -> None:
+    def entry(worst: float, violations: int = 0) -> dict:
+        p = _point(1.0, 10.0, worst, violations)
+        return {"points": [p], "equal_fin": {**p}}
+
+    table = {"mpc-qp": entry(20.0), "mpc-tube": entry(18.5), "rmpc-sat": entry(17.0, 2)}
+    got = {t["target"]: t for t in rb.targets(table)}
+    tube = got["mpc-tube: worst case at equal RMS fin >= 0.9 x mpc-qp's"]
+    assert tube["passed"] and tube["value"] == pytest.approx(0.925)
+    assert not got["rmpc-sat: worst case at equal RMS fin >= 0.9 x mpc-qp's"]["passed"]
+    assert not got["rmpc-sat: no stall violation on any plant (every knob value)"]["passed"]
+    assert "mpc-multistage" not in " ".join(got)  # absent controllers are not judged
+
+
+def test_the_tool_runs_a_small_study_and_writes_strict_json(tmp_path, capsys) -> None:
+    out = tmp_path / "rb"
+    args = ["--out", str(out), "--controllers", "pid,mpc-qp", "--points", "2", "--samples", "2"]
+    code = rb.main([*args, "--duration", "40", "--workers", "0", "--no-progress"])
+    assert code == 0
+    data = json.loads((out / "robustness.json").read_text())
+    assert set(data["controllers"]) == {"pid", "mpc-qp"}
+    for entry in data["controllers"].values():
+        assert len(entry["points"]) == 2 and all(p["plants"] == 2 for p in entry["points"])
+    text = capsys.readouterr().out
+    assert "At equal nominal RMS fin angle, 10 deg" in text
+    assert (out / "robustness.md").read_text() == text
+    # resumable: a second call reuses every stored run
+    assert rb.main([*args, "--duration", "40", "--workers", "0", "--no-progress"]) == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--points", "1"], "--points"),
+        (["--duration", "nan"], "--duration"),
+        (["--controllers", "passive"], "no effort knob"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, message) -> None:
+    with pytest.raises(SystemExit) as exc:
+        code = rb.main(["--out", str(tmp_path / "x"), "--no-progress", *argv])
+        raise SystemExit(code)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
