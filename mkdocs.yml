@@ -23,6 +23,7 @@ nav:
   - Weights and effort knobs: weights.md
   - Tuning at equal effort: tuning.md
   - Fin sizing: sizing.md
+  - Robust formulations: robust.md
   - Sensors and estimation: estimation.md
   - Sweeps: sweeps.md
   - Physics: physics.md

@@ -32,55 +32,54 @@ def test_point_statistics_over_the_plants() -> None:
     assert failed["failed"] == 1 and failed["worst_roll_reduction_pct"] == 20.0
 
 
-def _point(value: float, fin: float, worst: float, violations: int = 0) -> dict:
+def test_the_knob_of_equal_fin_is_interpolated_in_its_logarithm() -> None:
+    pts = [(100.0, 4.0), (10.0, 8.0), (1.0, 12.0)]  # rising effort: rho falling
+    assert rb.knob_at_fin(pts, 10.0) == pytest.approx(10.0**0.5)  # halfway in log rho
+    assert rb.knob_at_fin(pts, 8.0) == pytest.approx(10.0)
+    assert rb.knob_at_fin(pts, 14.0) is None  # no extrapolation
+    assert rb.knob_at_fin([(1.0, float("nan")), (0.1, 9.0), (0.01, 11.0)], 10.0) == pytest.approx(
+        10.0**-1.5
+    )
+
+
+def _reading(worst: float, violations: int = 0) -> dict:
     return {
-        "value": value,
+        "value": 1.0,
         "failed": 0,
-        "nominal_rms_fin_deg": fin,
         "worst_roll_reduction_pct": worst,
-        "mean_roll_reduction_pct": worst + 2.0,
-        "time_at_fin_limit_pct": fin,
-        "step_ms_p50": 1.0,
         "stall_violations": violations,
-        "stall_worst_excess_deg": float(violations),
     }
-
-
-def test_equal_fin_interpolates_between_the_bracketing_knob_values() -> None:
-    pts = [_point(100.0, 4.0, 5.0), _point(10.0, 8.0, 9.0), _point(1.0, 12.0, 13.0, 1)]
-    q = rb.at_equal_fin(pts, 10.0)
-    assert q is not None and q["knob_between"] == [10.0, 1.0]
-    assert q["worst_roll_reduction_pct"] == pytest.approx(11.0)  # halfway from 9 to 13
-    assert q["mean_roll_reduction_pct"] == pytest.approx(13.0)
-    assert q["stall_violations"] == 1  # the larger of the two
-    assert rb.at_equal_fin(pts, 14.0) is None  # no extrapolation
-    best = rb.best_point(pts)
-    assert best is not None and best["value"] == 10.0  # the best without a violation
 
 
 def test_the_targets_compare_with_mpc_qp_at_equal_fin() -> None:
     def entry(worst: float, violations: int = 0) -> dict:
-        p = _point(1.0, 10.0, worst, violations)
-        return {"points": [p], "equal_fin": {**p}}
+        return {"equal_fin": _reading(worst), "best": _reading(worst + 1.0, violations)}
 
     table = {"mpc-qp": entry(20.0), "mpc-tube": entry(18.5), "rmpc-sat": entry(17.0, 2)}
     got = {t["target"]: t for t in rb.targets(table)}
     tube = got["mpc-tube: worst case at equal RMS fin >= 0.9 x mpc-qp's"]
     assert tube["passed"] and tube["value"] == pytest.approx(0.925)
     assert not got["rmpc-sat: worst case at equal RMS fin >= 0.9 x mpc-qp's"]["passed"]
-    assert not got["rmpc-sat: no stall violation on any plant (every knob value)"]["passed"]
+    assert not got["rmpc-sat: no stall violation on any plant (both readings)"]["passed"]
+    assert got["mpc-tube: no stall violation on any plant (both readings)"]["passed"]
     assert "mpc-multistage" not in " ".join(got)  # absent controllers are not judged
 
 
 def test_the_tool_runs_a_small_study_and_writes_strict_json(tmp_path, capsys) -> None:
     out = tmp_path / "rb"
-    args = ["--out", str(out), "--controllers", "pid,mpc-qp", "--points", "2", "--samples", "2"]
+    args = ["--out", str(out), "--controllers", "pid,mpc-qp", "--points", "3", "--samples", "2"]
     code = rb.main([*args, "--duration", "40", "--workers", "0", "--no-progress"])
     assert code == 0
     data = json.loads((out / "robustness.json").read_text())
     assert set(data["controllers"]) == {"pid", "mpc-qp"}
     for entry in data["controllers"].values():
-        assert len(entry["points"]) == 2 and all(p["plants"] == 2 for p in entry["points"])
+        best = entry["best"]
+        assert best["plants"] == 2 and best["failed"] == 0
+        eq = entry["equal_fin"]
+        if eq is not None:  # an interpolated knob value inside the grid, on every plant
+            assert eq["plants"] == 2 and best["value"] != eq["value"]
+    grid = rb.knob_for("mpc-qp").grid(True, 3)
+    assert min(grid) < data["controllers"]["mpc-qp"]["equal_fin"]["value"] < max(grid)
     text = capsys.readouterr().out
     assert "At equal nominal RMS fin angle, 10 deg" in text
     assert (out / "robustness.md").read_text() == text

@@ -166,3 +166,16 @@ def test_u_max_at_or_above_stall_is_refused_naming_it() -> None:
     problem = ControlProblem(preset("paper-printed").replace(alpha_stall=from_deg(15.0)))
     with pytest.raises(ParameterError, match="u_max"):
         SaturatedRobustMPC(problem, W=0.0)
+
+
+@pytest.mark.parametrize(("half_width", "feasible"), [(0.05, True), (0.1, True), (0.2, False)])
+def test_the_20_percent_box_has_no_common_quadratic_lyapunov_function(half_width, feasible):
+    """docs/robust.md: with the two extremes (roll frequency -18 % / +22 % at 0.2) the LMIs
+    need one ellipsoid that every plant's saturated loop shrinks; a lightly damped roll mode
+    (zeta 0.10-0.13) has none across that spread of frequency. W = 0 (no remainder) isolates
+    the parameter set."""
+    problem = ControlProblem(preset("paper-printed"))
+    ctrl = SaturatedRobustMPC(problem, plants="extremes", half_width=half_width, W=0.0)
+    sol = ctrl.solve(from_deg(np.array([6.0, 2.0, 0.0])))
+    assert sol.has_solution is feasible
+    assert (sol.status is Status.INFEASIBLE) is not feasible

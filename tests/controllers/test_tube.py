@@ -101,3 +101,16 @@ def test_sampled_plants_stay_in_the_tube_and_below_stall(solved) -> None:
             assert abs(xk[2]) <= params.alpha_sat + 1e-9
             used = max(used, float(np.max(dev[:2] / ebar[k + 1, :2])))
     assert used > 0.5, used  # the plants do drift from the plan: the tube is not vacuous
+
+
+def test_an_lqr_ancillary_gain_spends_the_fin_range_on_the_tube() -> None:
+    """docs/robust.md: with Bryson's weights the LQR gain turns one step of model error on the
+    box into more than the whole fin range, so ancillary = "none" is the default."""
+    from finroll.controllers.mpc.tube_problem import reach_coefficients
+
+    ctrl = make_controller("mpc-tube", ControlProblem(preset("paper-printed")))
+    mpc, w_box = ctrl.mpc, ctrl.bound.w_max
+    co = reach_coefficients(mpc.A, mpc.B, mpc.c_alpha_e, -mpc.K, mpc.N)
+    stage1 = co.inputs[1].sum(axis=0) @ w_box  # |K w_0| at the box's error bound
+    assert stage1 > mpc.limits.alpha_sat
+    assert np.all(reach_coefficients(mpc.A, mpc.B, mpc.c_alpha_e, np.zeros(3), mpc.N).inputs == 0)

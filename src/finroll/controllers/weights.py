@@ -1,9 +1,10 @@
 """Weight sets of the optimal controllers: the paper's, Bryson's rule, or given ``Q`` and ``R``.
 
 Every controller with a quadratic cost (``lqr``, ``mpc-qp``, ``nmpc-ipopt``, ``nmpc-rti``,
-``rmpc-lmi``, ``rmpc-offline``) takes the options ``weights`` and ``rho``
-(:func:`weights_option`, :func:`rho_option`) and turns them into ``Q`` (on the state
-``[phi, p, alpha_m]``) and ``R`` (on the fin command) with :func:`resolve_weights`:
+``mpc-multistage``, ``mpc-tube``, ``rmpc-lmi``, ``rmpc-offline``, ``rmpc-sat``) takes the
+options ``weights`` and ``rho`` (:func:`weights_option`, :func:`rho_option`) and turns them
+into ``Q`` (on the state ``[phi, p, alpha_m]``) and ``R`` (on the fin command) with
+:func:`resolve_weights`:
 
 ``"paper"``
     Malekizade et al. (2016), Section 4: ``Q = diag(1, 0.1, 0.1)``, ``R = 0.01``

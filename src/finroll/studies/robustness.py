@@ -2,27 +2,29 @@
 
 The robustness study of :mod:`finroll.studies.at_sea` (the truth plant's inertia, damping, GM
 and fin lift each changed by up to +-20 %, seed 2016, the nominal plant first, the
-controllers on the nominal model), here on ``ss6-fins4`` (fins that can act: x4 the paper's)
-and for every formulation along its effort knob (:mod:`finroll.studies.tuning.knobs`, the
-irregular-sea grid thinned to ``points``). Per knob value, over the plants: the nominal
-plant's RMS fin angle, the worst-case and the mean roll reduction, the stall-bound violations
-(plants whose effective angle exceeded ``alpha_stall`` at any sample, and the worst excess
-[deg]), the time at the fin limit and the median step time. Two readings per formulation:
+controllers on the nominal model), here on ``ss6-fins4`` (fins that can act: x4 the
+paper's), for every formulation at two settings of its effort knob
+(:mod:`finroll.studies.tuning.knobs`), found in two campaigns:
 
-- **at equal RMS fin angle** (``rms_fin_deg``, by default 10 deg, on the nominal plant): the
-  worst-case and mean reductions interpolated linearly between the two knob values whose
-  nominal RMS fin angles bracket it (none when the knob does not reach it), the violations
-  and the worst excess the larger of the two;
-- **at its best**: the knob value with the largest worst-case reduction among those with no
-  violation (any knob value when every one has some).
+1. **the nominal sweep** (``OUT/nominal``): the knob's irregular-sea grid, thinned to
+   ``points``, on the nominal plant only. From it, the knob value of **equal RMS fin
+   angle** (``rms_fin_deg``, 10 deg by default): interpolated linearly in the logarithm of
+   the knob between the first two grid values (in the knob's order of effort) whose nominal
+   RMS fin angles bracket it (none when the grid does not reach it); and the knob value of
+   **its best**: the grid value of the largest nominal roll reduction;
+2. **the plants** (``OUT/plants``): both knob values on every truth plant. Per value, over
+   the plants: the nominal plant's RMS fin angle (which shows how close the interpolation
+   came), the worst-case and the mean roll reduction, the stall-bound violations (plants
+   whose effective angle exceeded ``alpha_stall`` at any sample, and the worst excess
+   [deg]), the time at the fin limit and the median step time.
 
 The targets of the robust formulations (``mpc-multistage``, ``mpc-tube``, ``rmpc-sat``): no
 violation on any plant, and a worst-case reduction at equal RMS fin within 10 % (relative)
 of ``mpc-qp``'s.
 
-Run as a tool (resumable: the runs are stored in ``OUT/runs`` by the sweep engine)::
+Run as a tool (resumable: both campaigns are stored by the sweep engine)::
 
-    python -m finroll.studies.robustness --out DIR [--controllers a,b,...] [--points 4]
+    python -m finroll.studies.robustness --out DIR [--controllers a,b,...] [--points 6]
         [--scenario ss6-fins4] [--samples 12] [--duration 1800] [--rms-fin-deg 10]
         [--workers N] [--no-progress]
 
@@ -41,16 +43,16 @@ from typing import Any
 
 import numpy as np
 
+from finroll.scenario import load_scenario
 from finroll.studies.tuning.knobs import KNOBS, knob_for
 from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
 from finroll.sweep.tables import as_float
 
 __all__ = [
     "ROBUST",
-    "at_equal_fin",
-    "best_point",
+    "campaign",
+    "knob_at_fin",
     "point_stats",
-    "robustness_campaign",
     "run_robustness",
     "targets",
 ]
@@ -62,31 +64,24 @@ REFERENCE, WORST_CASE_SHARE = "mpc-qp", 0.9
 
 
 def _label(name: str, knob: str, value: float) -> str:
-    return f"{name}@{knob}={value:g}"
+    return f"{name}@{knob}={value:.6g}"
 
 
-def robustness_campaign(
-    controllers: Sequence[str],
+def campaign(
+    name: str,
+    entries: dict[str, tuple[str, dict[str, Any]]],
     *,
-    scenario: str = "ss6-fins4",
-    points: int | None = 4,
-    samples: int = 12,
-    duration: float = 1800.0,
+    scenario: str,
+    samples: int,
+    duration: float,
     seed: int = 2016,
     half_width: float = 0.2,
-) -> tuple[SweepConfig, dict[str, tuple[str, float]]]:
-    """The campaign (every knob value on every truth plant) and label -> (controller, value)."""
-    entries: dict[str, Any] = {}
-    value_of: dict[str, tuple[str, float]] = {}
-    for name in controllers:
-        knob = knob_for(name)
-        for v in knob.grid(True, points):
-            label = _label(name, knob.name, v)
-            entries[label] = {"controller": name, "options": knob.options(v)}
-            value_of[label] = (name, v)
+) -> SweepConfig:
+    """A campaign of labelled controllers (label -> (controller, options)) on the truth
+    plants of the robustness study (``samples``, the nominal first)."""
     raw = {
         "campaign": {
-            "name": "robustness-cost",
+            "name": name,
             "base": scenario,
             "duration_s": duration,
             "transient_s": min(120.0, duration / 4),
@@ -100,9 +95,21 @@ def robustness_campaign(
                 **{f: half_width for f in ("inertia_rel", "damping_rel", "GM_rel", "fin_lift_rel")},
             },
         },
-        "controllers": entries,
+        "controllers": {k: {"controller": c, "options": o} for k, (c, o) in entries.items()},
     }
-    return sweep_config_from_dict(raw, source="<robustness cost>"), value_of
+    return sweep_config_from_dict(raw, source=f"<robustness cost: {name}>")
+
+
+def knob_at_fin(points: list[tuple[float, float]], rms_fin_deg: float) -> float | None:
+    """The knob value of a nominal RMS fin angle: ``points`` are (knob value, nominal RMS fin
+    [deg]) in the knob's order of effort; log-linear between the first bracketing pair."""
+    for (ka, fa), (kb, fb) in itertools.pairwise(points):
+        if not (math.isfinite(fa) and math.isfinite(fb)):
+            continue
+        if min(fa, fb) <= rms_fin_deg <= max(fa, fb):
+            s = 0.0 if fa == fb else (rms_fin_deg - fa) / (fb - fa)
+            return float(math.exp(math.log(ka) + s * (math.log(kb) - math.log(ka))))
+    return None
 
 
 def point_stats(rows: list[dict[str, Any]], stall_deg: float) -> dict[str, Any]:
@@ -133,43 +140,6 @@ def point_stats(rows: list[dict[str, Any]], stall_deg: float) -> dict[str, Any]:
     }
 
 
-#: The statistics interpolated at equal RMS fin angle.
-_MIXED = (
-    "worst_roll_reduction_pct",
-    "mean_roll_reduction_pct",
-    "time_at_fin_limit_pct",
-    "step_ms_p50",
-)
-
-
-def at_equal_fin(points: list[dict[str, Any]], rms_fin_deg: float) -> dict[str, Any] | None:
-    """The reading at a nominal RMS fin angle, between the first two knob values (in the
-    knob's order of effort) that bracket it; None when none do."""
-    for a, b in itertools.pairwise(points):
-        fa, fb = a["nominal_rms_fin_deg"], b["nominal_rms_fin_deg"]
-        if a["failed"] or b["failed"] or not (min(fa, fb) <= rms_fin_deg <= max(fa, fb)):
-            continue
-        s = 0.0 if fa == fb else (rms_fin_deg - fa) / (fb - fa)
-        mix = {k: float(a[k] + s * (b[k] - a[k])) for k in _MIXED}
-        return {
-            "rms_fin_deg": rms_fin_deg,
-            "knob_between": [a["value"], b["value"]],
-            **mix,
-            "stall_violations": max(a["stall_violations"], b["stall_violations"]),
-            "stall_worst_excess_deg": max(a["stall_worst_excess_deg"], b["stall_worst_excess_deg"]),
-        }
-    return None
-
-
-def best_point(points: list[dict[str, Any]]) -> dict[str, Any] | None:
-    """The knob value with the largest worst-case reduction, among those without a stall
-    violation when there are any (every run ok)."""
-    ok = [p for p in points if not p["failed"] and math.isfinite(p["worst_roll_reduction_pct"])]
-    clean = [p for p in ok if p["stall_violations"] == 0]
-    pool = clean or ok
-    return max(pool, key=lambda p: p["worst_roll_reduction_pct"]) if pool else None
-
-
 def targets(table: dict[str, Any]) -> list[dict[str, Any]]:
     """The robust formulations' targets (module docstring), each pass or miss with the figure."""
     ref = table.get(REFERENCE, {}).get("equal_fin")
@@ -179,10 +149,11 @@ def targets(table: dict[str, Any]) -> list[dict[str, Any]]:
         if entry is None:
             continue
         eq = entry["equal_fin"]
-        violations = sum(p["stall_violations"] for p in entry["points"])
+        readings = [r for r in (eq, entry["best"]) if r is not None]
+        violations = sum(r["stall_violations"] for r in readings)
         out.append(
             {
-                "target": f"{name}: no stall violation on any plant (every knob value)",
+                "target": f"{name}: no stall violation on any plant (both readings)",
                 "value": violations,
                 "passed": violations == 0,
             }
@@ -201,45 +172,65 @@ def targets(table: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def _rows_by_label(cfg: SweepConfig, out: Path, run: dict[str, Any]) -> dict[str, list]:
+    run_campaign(cfg, out, **run)
+    by_label: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for row in read_results(out, cfg):
+        by_label[row["controller"]].append(row)
+    return by_label
+
+
 def run_robustness(
     out: str | Path,
     controllers: Sequence[str] | None = None,
     *,
     scenario: str = "ss6-fins4",
-    points: int | None = 4,
+    points: int | None = 6,
     samples: int = 12,
     duration: float = 1800.0,
     rms_fin_deg: float = 10.0,
     workers: int | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run (or resume) the campaign in ``out`` and return the table (strict-JSON ready)."""
+    """Run (or resume) both campaigns in ``out`` and return the table (strict-JSON ready)."""
+    out = Path(out)
     names = list(controllers or KNOBS)
-    cfg, value_of = robustness_campaign(
-        names, scenario=scenario, points=points, samples=samples, duration=duration
-    )
-    run_campaign(cfg, Path(out), workers=workers, progress=progress)
-    rows = read_results(Path(out), cfg)
-    stall_deg = math.degrees(cfg.base.resolve().problem.limits.alpha_stall)
-    by_label: dict[str, list[dict[str, Any]]] = defaultdict(list)
-    for row in rows:
-        by_label[row["controller"]].append(row)
-    table: dict[str, Any] = {}
-    for name in names:
-        knob = knob_for(name)
-        labels = [lab for lab, (n, _) in value_of.items() if n == name]
-        order = sorted(
-            labels, key=lambda lab: value_of[lab][1], reverse=knob.more_effort == "smaller"
-        )
-        pts = [
-            {"value": value_of[lab][1], **point_stats(by_label[lab], stall_deg)} for lab in order
-        ]
-        table[name] = {
-            "knob": knob.name,
-            "points": pts,
-            "equal_fin": at_equal_fin(pts, rms_fin_deg),
-            "best": best_point(pts),
+    knobs = {n: knob_for(n) for n in names}
+    run = {"workers": workers, "progress": progress}
+    grid = {
+        n: sorted(k.grid(True, points), reverse=k.more_effort == "smaller")  # rising effort
+        for n, k in knobs.items()
+    }
+    sweep = {_label(n, knobs[n].name, v): (n, knobs[n].options(v)) for n in names for v in grid[n]}
+    nominal_cfg = campaign("nominal", sweep, scenario=scenario, samples=1, duration=duration)
+    nominal = _rows_by_label(nominal_cfg, out / "nominal", run)
+    chosen: dict[str, dict[str, float | None]] = {}
+    entries: dict[str, tuple[str, dict[str, Any]]] = {}
+    for n in names:
+        pts = []
+        for v in grid[n]:
+            rows = [r for r in nominal[_label(n, knobs[n].name, v)] if r.get("status") == "ok"]
+            rr = as_float(rows[0].get("roll_reduction_pct")) if rows else math.nan
+            pts.append((v, as_float(rows[0].get("rms_fin_deg")) if rows else math.nan, rr))
+        finite = [p for p in pts if math.isfinite(p[2])]
+        best = max(finite, key=lambda p: p[2])[0] if finite else None
+        chosen[n] = {
+            "equal_fin": knob_at_fin([(v, f) for v, f, _ in pts], rms_fin_deg),
+            "best": best,
         }
+        for value in chosen[n].values():
+            if value is not None:
+                entries[_label(n, knobs[n].name, value)] = (n, knobs[n].options(value))
+    plants_cfg = campaign("plants", entries, scenario=scenario, samples=samples, duration=duration)
+    plants = _rows_by_label(plants_cfg, out / "plants", run)
+    stall_deg = math.degrees(load_scenario(scenario).resolve().problem.limits.alpha_stall)
+    table: dict[str, Any] = {}
+    for n in names:
+        entry: dict[str, Any] = {"knob": knobs[n].name}
+        for reading, value in chosen[n].items():
+            rows = plants[_label(n, knobs[n].name, value)] if value is not None else []
+            entry[reading] = {"value": value, **point_stats(rows, stall_deg)} if rows else None
+        table[n] = entry
     return {
         "scenario": scenario,
         "samples": samples,
@@ -278,19 +269,18 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
 
 def format_tables(result: dict[str, Any]) -> str:
     """Markdown: the reading at equal RMS fin, at each one's best, and the targets."""
-    heads = [h for h, _, _ in _COLUMNS]
-    equal, best = [], []
+    heads = ["controller", "knob", "nominal RMS fin deg", *(h for h, _, _ in _COLUMNS)]
+    tables: dict[str, list[list[str]]] = {"equal_fin": [], "best": []}
     for name, e in result["controllers"].items():
-        q, b = e["equal_fin"] or {}, e["best"] or {}
-        equal.append([name, *(_cell(q.get(k), f) for _, k, f in _COLUMNS)])
-        knob = f"{e['knob']} {_cell(b.get('value'), 'g')}"
-        fin = _cell(b.get("nominal_rms_fin_deg"))
-        best.append([name, knob, fin, *(_cell(b.get(k), f) for _, k, f in _COLUMNS)])
+        for reading, rows in tables.items():
+            q = e[reading] or {}
+            knob = f"{e['knob']} {_cell(q.get('value'), '.3g')}"
+            fin = _cell(q.get("nominal_rms_fin_deg"))
+            rows.append([name, knob, fin, *(_cell(q.get(k), f) for _, k, f in _COLUMNS)])
     x = result["rms_fin_deg"]
-    lines = [f"At equal nominal RMS fin angle, {x:g} deg:", ""]
-    lines += _table(["controller", *heads], equal)
-    lines += ["", "At each one's best (largest worst case without a violation):", ""]
-    lines += _table(["controller", "knob", "nominal RMS fin deg", *heads], best)
+    lines = [f"At equal nominal RMS fin angle, {x:g} deg:", "", *_table(heads, tables["equal_fin"])]
+    lines += ["", "At each one's best (largest nominal roll reduction of the knob grid):", ""]
+    lines += _table(heads, tables["best"])
     lines += ["", "Targets:"]
     for t in result["targets"]:
         lines.append(
@@ -319,7 +309,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="controllers with an effort knob (default: all of them)",
     )
     p.add_argument("--scenario", default="ss6-fins4", help="base scenario (an irregular sea)")
-    p.add_argument("--points", type=integer_at_least(2), default=4, help="knob values each")
+    p.add_argument("--points", type=integer_at_least(2), default=6, help="knob values each")
     p.add_argument("--samples", type=integer_at_least(1), default=12, help="truth plants")
     p.add_argument("--duration", type=finite_positive_float, default=1800.0, help="[s] per run")
     p.add_argument(
@@ -350,7 +340,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     atomic_write_text(Path(args.out) / "robustness.json", dumps_strict(result, indent=2) + "\n")
     atomic_write_text(Path(args.out) / "robustness.md", text)
     print(text, end="")
-    failed = sum(pt["failed"] for e in result["controllers"].values() for pt in e["points"])
+    failed = sum(
+        r["failed"]
+        for e in result["controllers"].values()
+        for r in (e["equal_fin"], e["best"])
+        if r
+    )
     if failed:
         print(f"robustness: {failed} runs did not end ok", file=sys.stderr)
     return 1 if failed else 0
