@@ -5,7 +5,8 @@ controller reached on the two scenarios when it was written (``python
 tests/test_behaviour_lock.py --write``). A change that is meant to keep behaviour (a
 refactoring, a move, a faster implementation of the same formulation) must reproduce them to
 ``RTOL`` relative; a change that is meant to alter a closed loop rewrites the file in the same
-commit and says why in its message.
+commit and says why in its message. A new controller is added to the file with ``--add``,
+which leaves every entry already there as it is.
 
 Timing figures are not compared (they are measurements, not behaviour).
 """
@@ -27,12 +28,13 @@ RTOL = 1e-9
 ATOL = 1e-12
 
 
-def current_metrics(scenario: str) -> dict[str, dict[str, float]]:
-    """Metrics of every registered controller on ``scenario`` (passive reference)."""
+def current_metrics(scenario: str, names: list[str] | None = None) -> dict[str, dict[str, float]]:
+    """Metrics of every registered controller (or of ``names``) on ``scenario``."""
     from finroll.controllers.registry import available
     from finroll.simulation.comparison import run_comparison
 
-    names = [name for name, ok in available().items() if ok]
+    if names is None:
+        names = [name for name, ok in available().items() if ok]
     comparison = run_comparison(scenario, names)
     return {name: dict(run.metrics) for name, run in comparison.runs.items()}
 
@@ -58,18 +60,39 @@ def test_metrics_equal_the_locked_ones(scenario: str) -> None:
     assert not bad, f"{len(bad)} metrics changed on {scenario}:\n" + "\n".join(bad[:40])
 
 
+def _json_metrics(metrics: dict[str, float]) -> dict[str, float | None]:
+    return {k: (v if math.isfinite(v) else None) for k, v in metrics.items()}
+
+
 def _write() -> None:
     out = {}
     for scenario in SCENARIOS:
         out[scenario] = {
-            name: {k: (v if math.isfinite(v) else None) for k, v in metrics.items()}
-            for name, metrics in current_metrics(scenario).items()
+            name: _json_metrics(metrics) for name, metrics in current_metrics(scenario).items()
         }
     GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"wrote {GOLDEN}")
 
 
+def _add() -> None:
+    """Lock the registered controllers the file does not hold yet; every entry it holds is
+    kept as it is (a new controller is locked without re-running, or touching, the others)."""
+    from finroll.controllers.registry import available
+
+    out = json.loads(GOLDEN.read_text(encoding="utf-8"))
+    for scenario in SCENARIOS:
+        new = [n for n, ok in available().items() if ok and n not in out[scenario]]
+        if new:
+            got = current_metrics(scenario, ["passive", *new])  # passive: the reference
+            out[scenario].update({n: _json_metrics(got[n]) for n in new})
+            print(f"{scenario}: added {', '.join(new)}")
+    GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+
+
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_behaviour_lock.py --write")
-    _write()
+    if sys.argv[1:] == ["--write"]:
+        _write()
+    elif sys.argv[1:] == ["--add"]:
+        _add()
+    else:
+        sys.exit("usage: python tests/test_behaviour_lock.py --write | --add")
