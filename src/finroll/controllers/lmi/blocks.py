@@ -28,7 +28,7 @@ def cost_lmi(
     """The 14x14 matrix of (36) (block rows 3, 3, 4, 3, 1) as a cvxpy expression.
 
     ``A, B, W, Qx_half, ru_half`` are the data in the coordinates of ``Q, Y`` (normalised in
-    :func:`theorem1_constraints`); the inequality is ``cost_lmi(...) >> 0``.
+    :func:`~.theorem1.theorem1_constraints`); the inequality is ``cost_lmi(...) >> 0``.
     """
     a = np.sqrt(1.0 + eps)
     b = np.sqrt(1.0 + 1.0 / eps)

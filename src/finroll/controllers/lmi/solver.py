@@ -371,6 +371,8 @@ class DirectClarabel:
         return np.concatenate([np.ravel(primal[v.id]) for v in self._variables])
 
     def solve(self, theta: np.ndarray) -> tuple[str, np.ndarray | None, float, int]:
+        """cvxpy's status, the variables (None unless solved), the solve's wall time [s] and
+        Clarabel's iterations, for the parameter vector ``theta``."""
         self.solver.update(b=self.b0 + self.G @ theta)
         start = time.perf_counter()
         result = self.solver.solve()
