@@ -203,7 +203,14 @@ def test_checker_accepts_a_minimal_controller() -> None:
 
 
 # The estimate path. --------------------------------------------------------------------------
-WAVE_ESTIMATE_CONTROLLERS = ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti")
+WAVE_ESTIMATE_CONTROLLERS = (
+    "lqr",
+    "mpc-qp",
+    "nmpc-ipopt",
+    "nmpc-rti",
+    "mpc-multistage",
+    "mpc-tube",
+)
 
 
 @pytest.mark.parametrize("name", WAVE_ESTIMATE_CONTROLLERS)
