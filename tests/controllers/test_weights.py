@@ -38,6 +38,18 @@ def test_bryson_follows_the_documented_ranges(problem: ControlProblem) -> None:
     assert 0.40 < math.degrees(p_max) < 0.43  # 0.419 deg/s on the paper's ship (T = 15 s)
 
 
+def test_the_module_docstring_holds_the_bryson_table_and_its_numbers(problem) -> None:
+    """The table of ranges and the reasons (cut once by a merge) and p_max of this preset."""
+    import finroll.controllers.weights as weights
+
+    doc = weights.__doc__ or ""
+    for row in ("roll phi", "rate p", "fin alpha_m", "command u", "high-pass weighted roll"):
+        assert row in doc, row
+    omega_n = math.sqrt(problem.params.Delta * problem.params.c1 / problem.params.inertia)
+    shown = f"{math.degrees(omega_n * math.pi / 180.0):.3f} deg/s on"
+    assert shown in " ".join(doc.split()), shown
+
+
 @pytest.mark.parametrize("weights", ["paper", "bryson", {"Q": [2.0, 0.5, 0.0], "R": 0.3}])
 def test_rho_scales_R_exactly_and_leaves_Q(problem: ControlProblem, weights) -> None:
     one = resolve_weights(problem, weights)

@@ -10,14 +10,54 @@ Every controller with a quadratic cost (``lqr``, ``mpc-qp``, ``nmpc-ipopt``, ``n
     (:data:`PAPER_Q`, :data:`PAPER_R`). The weight 0.1 on the fin-angle state is ten times
     ``R``; since ``alpha_m`` follows the command within ``T_e = 0.2 s``,
     ``Q33 alpha_m^2 + R u^2 ~ (Q33 + R) u^2`` and the effective input weight is at least 0.1:
-    it caps the fin stroke (about 6 % of the fin range on ``paper-consistent``, 35 % on
-    ``paper-printed`` at the paper's resonant sea) whatever ``R`` is. Kept for ``finroll
-    reproduce`` and the ``paper`` scenarios.
+    it caps the fin stroke whatever ``R`` is: the RMS fin angle of ``lqr`` on the paper's
+    resonant sea is about 6 % of ``alpha_sat`` on ``paper-consistent`` and 36 % on
+    ``paper-printed`` (``rms_fin_deg`` of ``finroll run --scenario paper-consistent
+    --controller lqr``, and of ``--scenario paper``). Kept for ``finroll reproduce`` and the
+    ``paper`` scenarios.
 ``"bryson"`` (the default)
     Each quantity scaled by its admissible range (Bryson's rule),
     ``Q = diag(w_phi / phi_max^2, 1 / p_max^2, 0)``, ``R = 1 / alpha_sat^2``, with the ranges
 
-    ==========  ==========================  ========================================="""
+    ==========  ==========================  ================================================
+    quantity    range                       why
+    ==========  ==========================  ================================================
+    roll phi    ``phi_max`` = 1 deg         the roll at which one accepts full fin stroke;
+                                            it only places ``rho = 1`` (``rho`` sweeps it)
+    rate p      ``p_max = omega_n phi_max`` the rate of a ``phi_max`` roll at the natural
+                                            roll frequency: 0.418 deg/s on
+                                            ``paper-printed`` and 0.419 deg/s on
+                                            ``paper-consistent`` (``omega_n`` is
+                                            ``roll_natural_frequency_rad_s`` of ``finroll
+                                            linearize --preset NAME``)
+    fin alpha_m weight 0                    an actuator state that follows ``u`` within
+                                            ``T_e``: a weight on it adds to ``R`` and caps
+                                            the stroke (the paper's set); its range
+                                            ``alpha_sat`` is a hard constraint in every MPC
+                                            and a clip in ``lqr``
+    command u   ``alpha_sat`` (20 deg)      the mechanical limit
+    ==========  ==========================  ================================================
+
+    and ``w_phi = 0`` (:data:`BRYSON_ROLL_ANGLE_WEIGHT`): the roll is weighted through its
+    rate, a high-pass weighted roll that is zero at zero frequency, where the waves carry no
+    energy. A cost on the roll *angle* in a controller without a disturbance model buys hull
+    stiffness (a fin moment in phase with ``-phi``), which does no work on the roll mode and
+    costs fin; with ``w_phi = 0`` the LQR gain's roll-angle entry is the small negative one
+    that compensates the sampling and actuator delay. ``w_phi = 1`` (the literal rule, the
+    roll mode's energy over ``Delta GM phi_max^2``) is available as a ``{"Q", "R"}`` set.
+    ``(A, Q^1/2)`` stays detectable: the rate observes the roll and the fin angle through the
+    dynamics. ``finroll reproduce`` reports the share of the fin-authority bound that each
+    set reaches on the paper's resonant sea (docs/weights.md).
+``{"Q": Q, "R": r}``
+    ``Q`` symmetric positive semidefinite 3x3 or its diagonal [1/rad^2, s^2/rad^2, 1/rad^2],
+    ``r > 0`` [1/rad^2].
+
+``rho > 0`` multiplies ``R`` of whichever set: the effort knob (``rho < 1`` lets the fin
+work harder). The LMI robust MPCs receive ``Q`` and ``R`` divided by ``max(diag Q)``
+(``normalise=True``): Theorem 1's optimum is invariant to a common scale of the weights, the
+conic solver is not (Bryson's ``diag Q ~ 2e4`` made most rmpc-lmi steps fail unscaled); the
+paper's set has ``max(diag Q) = 1`` and is unchanged.
+"""
 
 from __future__ import annotations
 
