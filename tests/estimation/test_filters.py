@@ -66,7 +66,7 @@ def test_resonator_variance_and_van_loan_against_lyapunov() -> None:
 @pytest.mark.slow
 def test_fitted_order_4_filter_holds_the_sea_moment_variance_and_shape() -> None:
     rs = _resolved("ss6")
-    wave, variance = design_wave_model(rs.scenario.estimator, rs.sea, rs.problem.params)
+    wave, variance = design_wave_model("spectrum", rs.sea, rs.problem.params, order=4)
     assert wave.name == "fit4" and wave.nw == 4
     we, S = sea_moment_spectrum(rs.sea, rs.problem.params)
     band = S >= 1e-3 * S.max()

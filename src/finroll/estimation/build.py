@@ -25,7 +25,13 @@ __all__ = ["augmented_model", "build_ekf", "build_ideal", "build_kalman"]
 def augmented_model(resolved: ResolvedScenario, spec: EstimatorSpec) -> AugmentedModel:
     """The augmented model of ``resolved`` with the wave model of ``spec``."""
     problem = resolved.problem
-    wave, variance = design_wave_model(spec, resolved.sea, problem.params)
+    wave, variance = design_wave_model(
+        spec.wave_model,
+        resolved.sea,
+        problem.params,
+        order=spec.wave_model_order,
+        zeta=spec.wave_zeta,
+    )
     sensors = resolved.scenario.sensors
     noise = resolved.scenario.noise
     std = sensors.white_std if sensors is not None else (noise.roll_std, noise.rate_std, 0.0)
@@ -34,7 +40,7 @@ def augmented_model(resolved: ResolvedScenario, spec: EstimatorSpec) -> Augmente
         wave,
         std,
         fin_measured=sensors is None or sensors.fin_measured,
-        moment_noise=moment_noise_intensity(spec, wave, variance, problem.Ts),
+        moment_noise=moment_noise_intensity(spec.moment_noise_frac, wave, variance, problem.Ts),
     )
 
 

@@ -1,7 +1,7 @@
-"""A sea's roll-moment spectrum in encounter frequency, and a shaping filter fitted to it.
+"""A shaping filter fitted to a sea's roll-moment spectrum.
 
-:func:`moment_spectrum` maps the wave spectrum of an :class:`~finroll.plant.waves.IrregularSea`
-to the one-sided spectrum of the roll moment it exerts, in encounter frequency;
+The spectrum is the sea's own (:meth:`~finroll.plant.sea.Sea.moment_spectrum`, in encounter
+frequency, on the moment model of :func:`~finroll.plant.waves.moment_per_slope`);
 :func:`fit_shaping_filter` fits ``|H(jw)|^2 / pi`` of an order-2, -4 or -6 filter to it
 (Fossen 2011, Handbook of Marine Craft Hydrodynamics and Motion Control, 8.2.4: the PSD fit
 of the wave-response filter, extended to several second-order sections), so that a Kalman
@@ -20,47 +20,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from finroll.estimation.wave_models import WaveModel
-from finroll.plant.params import ShipParams
-from finroll.plant.waves import IrregularSea, encounter_frequency, spectrum
-from finroll.units import G
 
-__all__ = ["fit_shaping_filter", "moment_spectrum"]
-
-
-def moment_spectrum(
-    sea: IrregularSea, ship: ShipParams, we: np.ndarray, n_fine: int = 20000
-) -> np.ndarray:
-    """One-sided spectrum of the wave roll moment [N^2 m^2 s/rad] at encounter frequencies.
-
-    ``tau = c alpha`` with the effective slope ``alpha = k a |sin chi|``, ``k = w^2 / g``, so
-    in absolute frequency the moment spectrum is ``c^2 (w^2/g)^2 sin^2(chi) S(w)`` with
-    ``c = r Delta GM`` (Froude-Krylov) or ``Ixx w_e^2`` (the paper's eq. 12). It is mapped to
-    encounter frequency by binning a fine grid of w on the bins centred on ``we`` (exact for
-    any heading, also where w -> w_e is not one-to-one), inside the synthesis band
-    ``[omega_min, omega_max]`` like the simulated sea. The nominal spectrum (Hs, Tp, gamma),
-    never the seeded realisation.
-
-    Parameters
-    ----------
-    sea : IrregularSea
-    ship : ShipParams
-        The model the moment acts on (``Ixx``, ``Delta``, ``GM``, ``wave_slope_coefficient``).
-    we : ndarray
-        Increasing encounter frequencies [rad/s], > 0.
-    """
-    w = np.linspace(sea.omega_min, sea.omega_max, n_fine)
-    S = spectrum(sea.spectrum, w, sea.Hs, sea.Tp, sea.gamma)
-    wei = np.abs(encounter_frequency(w, sea.speed, sea.heading))
-    slope2 = (w**2 / G) ** 2 * math.sin(sea.heading) ** 2 * S
-    if sea.moment_model == "paper":
-        c2 = (ship.Ixx * wei**2) ** 2
-    else:
-        c2 = (ship.wave_slope_coefficient * ship.Delta * ship.GM) ** 2
-    power = c2 * slope2 * (w[1] - w[0])  # variance per fine bin
-    mid = 0.5 * (we[1:] + we[:-1])
-    edges = np.concatenate([[0.0], mid, [we[-1] + 0.5 * (we[-1] - we[-2])]])
-    hist, _ = np.histogram(wei, bins=edges, weights=power)
-    return hist / np.diff(edges)
+__all__ = ["fit_shaping_filter"]
 
 
 def _h2(params: np.ndarray, order: int, w: np.ndarray) -> np.ndarray:

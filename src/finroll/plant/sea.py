@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from finroll.errors import ParameterError
 from finroll.plant.params import ShipParams
-from finroll.plant.waves import IrregularSea, RegularWave, encounter_frequency
+from finroll.plant.waves import IrregularSea, RegularWave
 
 __all__ = [
     "SEA_TYPES",
@@ -39,10 +39,38 @@ SEA_TYPES = ("none", "regular", "spectrum")
 
 
 class Sea(Protocol):
-    """Waves that act on a ship: the wave roll moment at any times."""
+    """Waves that act on a ship: what every caller asks of a sea, so that none asks its type.
+
+    :class:`~finroll.plant.waves.RegularWave` and :class:`~finroll.plant.waves.IrregularSea`
+    answer it; the roll-moment model behind every answer is written once
+    (:func:`~finroll.plant.waves.moment_per_slope`).
+    """
+
+    @property
+    def regular(self) -> bool:
+        """True for one regular wave (a line spectrum), False for a continuous spectrum."""
+        ...
+
+    @property
+    def peak_encounter_frequency(self) -> float | None:
+        """The encounter frequency at which the sea forces the roll most [rad/s] (> 0), or
+        None when it is zero (a following sea as fast as the waves)."""
+        ...
+
+    @property
+    def top_frequency(self) -> float:
+        """The highest frequency, absolute or of encounter, at which the sea has energy
+        [rad/s]: a grid of :meth:`moment_spectrum` up to it holds all of it."""
+        ...
 
     def roll_moment(self, t: ArrayLike, ship: ShipParams) -> np.ndarray:
         """Wave roll moment [N m] on ``ship`` at times ``t`` [s], shape of ``t``."""
+        ...
+
+    def moment_spectrum(self, we: ArrayLike, ship: ShipParams) -> np.ndarray:
+        """One-sided spectrum [N^2 m^2 s/rad] of the roll moment on ``ship`` on bins centred
+        on the increasing encounter frequencies ``we`` [rad/s] (variance per bin over its
+        width: a regular wave is a line in one bin)."""
         ...
 
     def __hash__(self) -> int:
@@ -154,16 +182,9 @@ class WavePreview:
 def peak_encounter_frequency(sea: Sea | None) -> float | None:
     """The frequency at which a sea forces the roll most [rad/s], or None.
 
-    A regular wave's encounter frequency; for an irregular sea the encounter frequency of
-    the spectrum's peak ``2 pi / Tp`` at the sea's speed and heading. None without waves, for
-    a sea of another type, and when the encounter frequency is not positive (a following
-    sea as fast as the waves).
+    ``sea.peak_encounter_frequency``: a regular wave's encounter frequency; for an irregular
+    sea the encounter frequency of the spectrum's peak ``2 pi / Tp`` at the sea's speed and
+    heading (absolute values). None in calm water and when it is zero (a following sea as fast
+    as the waves).
     """
-    if isinstance(sea, RegularWave):
-        omega = sea.omega_e
-    elif isinstance(sea, IrregularSea):
-        omega = float(encounter_frequency(2.0 * math.pi / sea.Tp, sea.speed, sea.heading))
-    else:
-        return None
-    omega = abs(omega)
-    return omega if omega > 0.0 else None
+    return None if sea is None else sea.peak_encounter_frequency

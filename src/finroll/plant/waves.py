@@ -11,7 +11,14 @@ Sources (restated in docs/seakeeping.md):
   (:mod:`finroll.plant.sea_states`).
 * Encounter frequency ``w_e = w - w^2 U cos(chi) / g``.
 * Wave roll moment: the paper's eq. (12) ``Ixx w_e^2 alpha`` (Malekizade et al. 2016), or the
-  Froude-Krylov moment ``r Delta GM alpha`` for a ship small against the wavelength.
+  Froude-Krylov moment ``r Delta GM alpha`` for a ship small against the wavelength, written
+  once in :func:`moment_per_slope` and used by both seas, their time series and their moment
+  spectra.
+
+Both seas answer the :class:`~finroll.plant.sea.Sea` protocol: the roll moment at any times,
+its one-sided spectrum at given encounter frequencies (:meth:`IrregularSea.moment_spectrum`,
+:meth:`RegularWave.moment_spectrum`, binned the same way), the peak encounter frequency and
+whether the sea is one regular wave.
 
 Spectra are one-sided [m^2 s/rad], omega in rad/s. Heading chi [rad]: 0 following sea, pi head
 sea, pi/2 beam sea.
@@ -41,6 +48,7 @@ __all__ = [
     "encounter_frequency",
     "ittc_spectrum",
     "jonswap_spectrum",
+    "moment_per_slope",
     "sea_state",
     "spectrum",
 ]
@@ -171,6 +179,38 @@ def spectrum(name: str, omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3
     return SPECTRA[validate.choice("spectrum", name, tuple(SPECTRA))](omega, Hs, Tp, gamma)
 
 
+def moment_per_slope(model: str, ship: Any, omega_e: ArrayLike) -> float | np.ndarray:
+    """The wave roll moment per radian of effective wave slope [N m/rad]: the moment model.
+
+    ``"paper"`` (eq. 12): ``Ixx w_e^2``, equal to Froude-Krylov near roll resonance but
+    growing as w_e^2 away from it (the moment as w_e^4 with the slope's w^2). ``"froude-krylov"``:
+    ``r Delta GM``, the same at every frequency (a float). ``ship`` has ``Ixx`` [kg m^2]
+    (rigid body, no added inertia), ``Delta`` [N], ``GM`` [m] and ``wave_slope_coefficient``
+    r [-]; ``omega_e`` [rad/s] the encounter frequencies (a float or an array).
+    """
+    if model == "paper":
+        if np.ndim(omega_e) == 0:
+            return float(ship.Ixx * float(omega_e) ** 2)  # type: ignore[arg-type]
+        return ship.Ixx * np.asarray(omega_e, dtype=float) ** 2
+    return float(ship.wave_slope_coefficient * ship.Delta * ship.GM)
+
+
+def _binned(we: np.ndarray, freq: np.ndarray, power: np.ndarray) -> np.ndarray:
+    """Variance ``power`` at frequencies ``freq`` as a one-sided spectrum on bins centred on
+    the increasing grid ``we`` [rad/s]: variance per bin over the bin width (first bin from 0)."""
+    we = np.asarray(we, dtype=float)
+    mid = 0.5 * (we[1:] + we[:-1])
+    edges = np.concatenate([[0.0], mid, [we[-1] + 0.5 * (we[-1] - we[-2])]])
+    hist, _ = np.histogram(freq, bins=edges, weights=power)
+    return hist / np.diff(edges)
+
+
+def _positive(omega: float) -> float | None:
+    """``|omega|``, or None when it is zero (a following sea as fast as the waves)."""
+    omega = abs(float(omega))
+    return omega if omega > 0.0 else None
+
+
 def _check_heading_speed(heading: Any, speed: Any) -> None:
     validate.real("heading", heading, unit="rad")
     validate.real("speed", speed, NON_NEGATIVE, "m/s")
@@ -207,10 +247,23 @@ class RegularWave:
         _check_heading_speed(self.heading, self.speed)
         validate.choice("moment_model", self.moment_model, MOMENT_MODELS)
 
+    #: One sinusoid: a line spectrum (the :class:`~finroll.plant.sea.Sea` protocol).
+    regular = True
+
     @property
     def omega_e(self) -> float:
         """Encounter frequency [rad/s]."""
         return float(encounter_frequency(self.omega, self.speed, self.heading))
+
+    @property
+    def peak_encounter_frequency(self) -> float | None:
+        """``|omega_e|`` [rad/s]; None when it is zero."""
+        return _positive(self.omega_e)
+
+    @property
+    def top_frequency(self) -> float:
+        """The larger of ``omega`` and ``|omega_e|`` [rad/s]: a grid to it holds the line."""
+        return max(abs(self.omega_e), self.omega)
 
     def slope(self, t: ArrayLike) -> np.ndarray:
         """Effective roll wave slope ``alpha_max sin(chi) cos(w_e t)`` [rad] at times ``t`` [s]."""
@@ -218,16 +271,19 @@ class RegularWave:
         return amp * np.cos(self.omega_e * np.asarray(t, dtype=float))
 
     def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
-        """Wave roll moment [N m] at times ``t`` [s].
+        """Wave roll moment [N m] at times ``t`` [s]: :func:`moment_per_slope` at ``omega_e``
+        times :meth:`slope` (``"paper"``, eq. 12, by default here)."""
+        return moment_per_slope(self.moment_model, ship, self.omega_e) * self.slope(t)
 
-        ``"paper"`` (eq. 12, the default here): ``Ixx w_e^2 alpha(t)``, equal to Froude-Krylov
-        near roll resonance but growing as w_e^4 away from it. ``"froude-krylov"``:
-        ``r Delta GM alpha(t)``. ``ship`` has ``Ixx`` [kg m^2] (rigid body, no added inertia),
-        ``Delta`` [N], ``GM`` [m] and ``wave_slope_coefficient`` r [-].
+    def moment_spectrum(self, we: ArrayLike, ship: Any) -> np.ndarray:
+        """One-sided spectrum of the roll moment [N^2 m^2 s/rad] on bins centred on ``we``.
+
+        A line: the variance ``A^2 / 2`` of the moment amplitude ``A`` in the bin holding
+        ``|omega_e|``, over its width (zero elsewhere; bins as
+        :meth:`IrregularSea.moment_spectrum`).
         """
-        if self.moment_model == "paper":
-            return ship.Ixx * self.omega_e**2 * self.slope(t)
-        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
+        variance = 0.5 * float(self.roll_moment(0.0, ship)) ** 2
+        return _binned(np.asarray(we, float), np.array([abs(self.omega_e)]), np.array([variance]))
 
 
 def _sum_cos(t: ArrayLike, omega: np.ndarray, phase: np.ndarray, coef: np.ndarray) -> np.ndarray:
@@ -302,6 +358,9 @@ class IrregularSea:
         Deep-water wavenumbers ``omega_i^2 / g``, effective slopes ``k_i a_i sin(chi)`` (signed).
     """
 
+    #: A continuous spectrum (the :class:`~finroll.plant.sea.Sea` protocol).
+    regular = False
+
     Hs: float
     Tp: float
     spectrum: str = "jonswap"
@@ -374,13 +433,49 @@ class IrregularSea:
         return _sum_cos(t, self.omega_e_i, self.phase_i, self.slope_amplitude_i)
 
     def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
-        """Wave roll moment [N m] at times ``t`` [s].
+        """Wave roll moment [N m] at times ``t`` [s]: each component's slope times
+        :func:`moment_per_slope` at its encounter frequency (``"froude-krylov"``, the same for
+        every component, by default here; ``"paper"``, eq. 12 per component, grows as w_e^4
+        away from roll resonance)."""
+        c = moment_per_slope(self.moment_model, ship, self.omega_e_i)
+        if np.ndim(c) == 0:  # one factor for the whole slope
+            return c * self.slope(t)
+        return _sum_cos(t, self.omega_e_i, self.phase_i, c * self.slope_amplitude_i)
 
-        ``"froude-krylov"`` (the default here): ``r Delta GM alpha(t)``. ``"paper"`` (eq. 12 per
-        component): ``sum Ixx w_e,i^2 k_i a_i sin(chi) cos(w_e,i t + eps_i)``, which grows as
-        w_e^4 away from roll resonance. ``ship`` as in :meth:`RegularWave.roll_moment`.
+    @property
+    def peak_encounter_frequency(self) -> float | None:
+        """The encounter frequency of the spectrum's peak ``2 pi / Tp`` [rad/s] (its absolute
+        value); None when it is zero."""
+        return _positive(encounter_frequency(2.0 * math.pi / self.Tp, self.speed, self.heading))
+
+    @property
+    def top_frequency(self) -> float:
+        """The larger of ``omega_max`` and its ``|w_e|`` [rad/s]: the top of the band."""
+        top = abs(float(encounter_frequency(self.omega_max, self.speed, self.heading)))
+        return max(top, self.omega_max)
+
+    def moment_spectrum(self, we: ArrayLike, ship: Any, n_fine: int = 20000) -> np.ndarray:
+        """One-sided spectrum of the roll moment [N^2 m^2 s/rad] at encounter frequencies.
+
+        ``tau = c alpha`` with the effective slope ``alpha = k a |sin chi|``, ``k = w^2 / g``
+        and ``c`` of :func:`moment_per_slope`, so in absolute frequency the moment spectrum is
+        ``c^2 (w^2/g)^2 sin^2(chi) S(w)``. It is mapped to encounter frequency by binning a fine
+        grid of ``n_fine`` frequencies w on the bins centred on ``we`` (exact for any heading,
+        also where w -> w_e is not one-to-one), inside the synthesis band ``[omega_min,
+        omega_max]`` like the synthesised record. The nominal spectrum (Hs, Tp, gamma), never
+        the seeded realisation.
+
+        Parameters
+        ----------
+        we : array_like
+            Increasing encounter frequencies [rad/s], > 0.
+        ship : ShipParams
+            The ship the moment acts on (as :meth:`roll_moment`).
         """
-        if self.moment_model == "paper":
-            coef = ship.Ixx * self.omega_e_i**2 * self.slope_amplitude_i
-            return _sum_cos(t, self.omega_e_i, self.phase_i, coef)
-        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
+        w = np.linspace(self.omega_min, self.omega_max, n_fine)
+        S = spectrum(self.spectrum, w, self.Hs, self.Tp, self.gamma)
+        wei = np.abs(encounter_frequency(w, self.speed, self.heading))
+        slope2 = (w**2 / G) ** 2 * math.sin(self.heading) ** 2 * S
+        c2 = moment_per_slope(self.moment_model, ship, wei) ** 2
+        power = c2 * slope2 * (w[1] - w[0])  # variance per fine bin
+        return _binned(np.asarray(we, float), wei, power)

@@ -65,9 +65,7 @@ def regular_sea_bound_pct(resolved: ResolvedScenario) -> float | None:
     ``tau0`` is the largest wave moment over the run, sampled at ``Ts / 20`` (within 0.1 %
     of the amplitude at the paper's 15 s period).
     """
-    from finroll.plant.waves import RegularWave
-
-    if not isinstance(resolved.sea, RegularWave):
+    if resolved.sea is None or not resolved.sea.regular:
         return None
     t = np.arange(0.0, resolved.duration, resolved.Ts / 20.0)
     tau0 = float(np.max(np.abs(resolved.wave_moment(t))))
