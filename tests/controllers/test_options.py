@@ -127,3 +127,26 @@ def test_cli_lists_a_controllers_options(capsys) -> None:
     assert len(err) == 1 and "did you mean 'mpc-qp'" in err[0]
     assert main(["controllers"]) == 0
     assert "rmpc-offline" in capsys.readouterr().out
+
+
+WAVE_USERS = ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti")
+OPTIMAL = (*WAVE_USERS, "rmpc-lmi", "rmpc-offline")
+
+
+@pytest.mark.parametrize("name", OPTIMAL)
+def test_the_shared_option_groups_are_declared_once(name: str) -> None:
+    """weights/rho in WeightOptions, preview/wave_estimate and their check in
+    WaveSourceOptions: a controller inherits them and declares neither again."""
+    from finroll.controllers.options import WaveSourceOptions
+    from finroll.controllers.weights import WeightOptions
+
+    cls = CLASSES[name].Options
+    own = set(vars(cls).get("__annotations__", {}))
+    assert issubclass(cls, WeightOptions) and not own & {"weights", "rho"}
+    if name in WAVE_USERS:
+        assert issubclass(cls, WaveSourceOptions)
+        assert not own & {"preview", "wave_estimate"}
+        with pytest.raises(ParameterError, match=r"wave_estimate = True .*one source"):
+            cls.parse(name, {"preview": True, "wave_estimate": True})
+    else:  # the LMIs' feedback has no input for a wave sequence
+        assert not {"preview", "wave_estimate"} & set(cls.names())

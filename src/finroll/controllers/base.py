@@ -80,7 +80,7 @@ import casadi as ca
 import numpy as np
 
 from finroll.controllers.estimate import Estimate, EstimatedWave
-from finroll.errors import UnknownNameError
+from finroll.fields import check_names
 from finroll.plant.linearize import LinearModel, linearize
 from finroll.plant.model import RollModel
 from finroll.plant.params import ShipParams
@@ -332,7 +332,4 @@ class ControllerBase:
 
 def check_options(controller: str, options: Mapping[str, Any], allowed: Iterable[str]) -> None:
     """Reject option names a controller does not know, with a "did you mean"."""
-    allowed = list(allowed)
-    for key in options:
-        if key not in allowed:
-            raise UnknownNameError(f"option of controller {controller!r}", key, allowed)
+    check_names("controller", controller, options, allowed)

@@ -85,6 +85,7 @@ __all__ = [
     "PAPER_R",
     "Q_UNIT",
     "WEIGHT_SETS",
+    "WeightOptions",
     "Weights",
     "bryson_ranges",
     "bryson_weights",
@@ -223,3 +224,11 @@ def _read_only(Q: np.ndarray) -> np.ndarray:
     Q = np.array(Q, dtype=float)
     Q.flags.writeable = False
     return Q
+
+
+@opt.options_class
+class WeightOptions(opt.Options):
+    """The weight-set options of every optimal controller, declared once: ``weights``, ``rho``."""
+
+    weights: Any = weights_option()
+    rho: float = rho_option()

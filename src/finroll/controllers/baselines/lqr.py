@@ -11,29 +11,18 @@ from finroll.controllers import options as opt
 from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
 from finroll.controllers.baselines.common import limit_command, resolve_u_max, u_max_option
 from finroll.controllers.estimate import EstimatedWave
-from finroll.controllers.options import Options, options_class
-from finroll.controllers.weights import resolve_weights, rho_option, weights_option
-from finroll.errors import ParameterError
+from finroll.controllers.options import WaveSourceOptions, options_class
+from finroll.controllers.weights import WeightOptions, resolve_weights
 from finroll.validate import Interval
 
 __all__ = ["LQR", "LQROptions"]
 
 
 @options_class
-class LQROptions(Options):
-    """Options of ``lqr``."""
+class LQROptions(WeightOptions, WaveSourceOptions):
+    """Options of ``lqr``: the weight set, the wave source of the feed-forward, and its own."""
 
-    weights: Any = weights_option()
-    rho: float = rho_option()
     u_max: float | None = u_max_option()
-    preview: bool = opt.flag(
-        False, "Feed forward the wave moment preview where the scenario grants it."
-    )
-    wave_estimate: bool = opt.flag(
-        False,
-        "Feed forward the estimator's wave moment prediction (needs an estimator with a wave "
-        "model, e.g. --estimator kalman); not together with preview.",
-    )
     feedforward_N: int = opt.integer(
         80,
         "Samples of the wave moment the feed-forward sums (40 s at Ts = 0.5 s).",
@@ -103,8 +92,6 @@ class LQR(ControllerBase):
         self.K = np.asarray(K, dtype=float).reshape(1, 3)
         self.P = np.asarray(P, dtype=float)
         self.poles = np.asarray(poles)
-        if o.preview and o.wave_estimate:
-            raise ParameterError("wave_estimate", True, "false when preview = true (one source)")
         self._wave = problem.preview if o.preview else None
         if o.wave_estimate:
             self.wave_source = self._wave = EstimatedWave()

@@ -19,8 +19,8 @@ from finroll import validate
 from finroll.controllers import options as opt
 from finroll.controllers.base import ControlProblem
 from finroll.controllers.lmi.theorem1 import LMIData
-from finroll.controllers.options import Options, options_class
-from finroll.controllers.weights import resolve_weights, rho_option, weights_option
+from finroll.controllers.options import options_class
+from finroll.controllers.weights import WeightOptions, resolve_weights
 from finroll.errors import ParameterError
 from finroll.plant.lipschitz import Region, lipschitz_bound
 from finroll.validate import NON_NEGATIVE, POSITIVE
@@ -106,7 +106,7 @@ _SOLVERS = ("CLARABEL", "SCS")
 
 
 @options_class
-class LMIOptions(Options):
+class LMIOptions(WeightOptions):
     """The options of Theorem 1's design problem, shared by both robust MPCs."""
 
     eps: float = opt.real(
@@ -115,8 +115,6 @@ class LMIOptions(Options):
         "gain F (reported in each step's info); too large an eps is infeasible.",
         within=POSITIVE,
     )
-    weights: Any = weights_option()
-    rho: float = rho_option()
     u_max: float | None = opt.real(
         None, "Input bound of (51); None: alpha_sat.", unit="rad", within=POSITIVE, optional=True
     )

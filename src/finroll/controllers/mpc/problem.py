@@ -35,9 +35,8 @@ from scipy.linalg import solve_discrete_are
 from finroll.controllers import options as opt
 from finroll.controllers.base import ControlProblem, Limits, Status, StepResult
 from finroll.controllers.estimate import EstimatedWave
-from finroll.controllers.options import Options, options_class
-from finroll.controllers.weights import resolve_weights, rho_option, weights_option
-from finroll.errors import ParameterError
+from finroll.controllers.options import WaveSourceOptions, options_class
+from finroll.controllers.weights import WeightOptions, resolve_weights
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
 __all__ = [
@@ -51,21 +50,11 @@ __all__ = [
 
 
 @options_class
-class MPCOptions(Options):
-    """Options every MPC accepts."""
+class MPCOptions(WeightOptions, WaveSourceOptions):
+    """Options every MPC accepts: the weight set, the wave source over the horizon, its own."""
 
     N: int = opt.integer(
         20, "Prediction horizon (10 s at Ts = 0.5 s).", unit="samples", within=Interval(1)
-    )
-    weights: Any = weights_option()
-    rho: float = rho_option()
-    preview: bool = opt.flag(
-        False, "Use the wave moment preview over the horizon where the scenario grants it."
-    )
-    wave_estimate: bool = opt.flag(
-        False,
-        "Predict the wave moment over the horizon with the estimator's wave model (needs an "
-        "estimator with one, e.g. --estimator kalman); not together with preview.",
     )
     warm_start: bool = opt.flag(
         True, "Start each solve from the shifted previous primal and dual solution."
@@ -255,8 +244,6 @@ class MPCProblem:
     def build(cls, options: MPCOptions, problem: ControlProblem) -> MPCProblem:
         """The problem of ``options`` on ``problem``'s discrete linearisation."""
         o, lin = options, problem.linear
-        if o.preview and o.wave_estimate:
-            raise ParameterError("wave_estimate", True, "false when preview = true (one source)")
         w = resolve_weights(problem, o.weights, o.rho)
         P, K = terminal_cost(lin.A, lin.B, w.Q, w.R)
         preview = problem.preview if o.preview else None
