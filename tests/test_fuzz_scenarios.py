@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tempfile
 from pathlib import Path
 
@@ -50,6 +51,12 @@ _META = {(f.metadata["key"],): f.metadata for f in keyed_fields(Scenario)} | {
 }
 
 
+def _bounds(m) -> tuple[float, float]:
+    """The key's range in file units (unbounded without one)."""
+    within = m["within"]
+    return (-math.inf, math.inf) if within is None else (within.lo, within.hi)
+
+
 def _values_for(path: tuple[str, ...]) -> st.SearchStrategy:
     """Any TOML value, plus values near the key's range and its allowed choices."""
     near: list[st.SearchStrategy] = [TOML_VALUES]
@@ -57,7 +64,7 @@ def _values_for(path: tuple[str, ...]) -> st.SearchStrategy:
     if m is not None and m["choices"]:
         near.append(st.sampled_from(m["choices"]))
     if m is not None and m["kind"] in (float, int):
-        lo, hi = m["lo"], m["hi"]
+        lo, hi = _bounds(m)
         lo = -1e6 if lo == float("-inf") else lo
         hi = 1e6 if hi == float("inf") else hi
         edges = st.sampled_from([lo, hi, (lo + hi) / 2, lo - 1, hi + 1])
@@ -79,7 +86,8 @@ def _inside(path: tuple[str, ...]) -> st.SearchStrategy:
         return st.booleans()
     if m["kind"] is str:
         return st.text(max_size=12)
-    lo, hi = max(m["lo"], -1e6), min(m["hi"], 1e6)
+    lo, hi = _bounds(m)
+    lo, hi = max(lo, -1e6), min(hi, 1e6)
     return st.floats(lo, hi) if m["kind"] is float else st.integers(int(lo), int(hi))
 
 

@@ -279,8 +279,8 @@ def test_resolve_builds_every_part_of_a_run_once():
 
 
 def test_the_spectrum_choices_are_the_wave_modules_table():
-    from finroll.plant.sea import SEA_TYPES
     from finroll.plant.waves import MOMENT_MODELS, SPECTRA, spectrum
+    from finroll.scenario import SEA_TYPES
 
     choices = {f.name: f.metadata["choices"] for f in dataclasses.fields(SeaSpec)}
     assert choices["spectrum"] == tuple(SPECTRA) and {"jonswap", "ittc"} <= set(SPECTRA)

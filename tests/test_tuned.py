@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from finroll.cli.main import main
+from finroll.controllers.registry import make_controller
 from finroll.errors import ScenarioError
 from finroll.scenario import load_scenario
 from finroll.simulation.comparison import run_comparison
-from finroll.tuned import has_weights, load_tuned, run_options, with_scenario_weights
+from finroll.tuned import has_weights, load_tuned, run_options
 
 OPTIMAL = {"lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "rmpc-lmi", "rmpc-offline"}
 TUNED = """# finroll tune
@@ -75,10 +76,19 @@ def test_a_bad_tuned_file_is_one_line_naming_the_table(tmp_path, text, expected)
 
 
 def test_the_scenario_weights_apply_unless_the_options_set_them() -> None:
-    assert with_scenario_weights("lqr", {}, "paper") == {"weights": "paper"}
-    assert with_scenario_weights("lqr", {"weights": "bryson"}, "paper") == {"weights": "bryson"}
-    assert with_scenario_weights("pid", {"kp": 1.0}, "paper") == {"kp": 1.0}
-    assert with_scenario_weights("lqr", {"rho": 2.0}, None) == {"rho": 2.0}
+    """The resolved problem carries the scenario's set: make_controller on it is the paper's
+    LQR, against an independent dlqr with Q = diag(1, 0.1, 0.1), R = 0.01."""
+    import control
+
+    problem = load_scenario("paper").resolve().problem
+    assert problem.default_weights == "paper"
+    K_paper, _, _ = control.dlqr(problem.linear.A, problem.linear.B, np.diag([1, 0.1, 0.1]), 0.01)
+    np.testing.assert_allclose(make_controller("lqr", problem).K, K_paper, rtol=1e-10)
+    bryson = make_controller("lqr", problem, weights="bryson")
+    assert not np.allclose(bryson.K, K_paper, rtol=0.1)  # an option still wins
+    calm = load_scenario("paper").replace(weights=None).resolve().problem
+    assert calm.default_weights is None
+    np.testing.assert_allclose(make_controller("lqr", calm).K, bryson.K, rtol=1e-12)
     # the paper scenarios reproduce the paper: their lqr is the paper-weight lqr
     short = load_scenario("paper").replace(duration=30.0, transient=10.0)
     a = run_comparison(short, ["lqr"]).runs["lqr"].metrics["rms_fin_deg"]

@@ -26,8 +26,9 @@ does not name keeps its defaults. Unknown controller or option names and bad val
 rejected when the file is read, with the table they are in.
 
 A scenario's ``[controller] weights`` (:class:`~finroll.scenario.sections.AccessSpec`) is the
-weight set of the optimal controllers run on it unless their options set one
-(:func:`with_scenario_weights`).
+weight set of the optimal controllers run on it unless their options set one: the resolved
+scenario hands it to every controller as ``problem.default_weights``
+(:func:`finroll.controllers.weights.resolve_weights`).
 """
 
 from __future__ import annotations
@@ -47,7 +48,6 @@ __all__ = [
     "has_weights",
     "load_tuned",
     "run_options",
-    "with_scenario_weights",
 ]
 
 #: The names ``--weights`` accepts besides a file.
@@ -116,13 +116,3 @@ def run_options(weights: str | Path | None, controllers: Iterable[str]) -> dict[
         return {n: {"weights": str(weights)} for n in names if has_weights(n)}
     tuned = load_tuned(weights)
     return {n: tuned[n] for n in names if n in tuned}
-
-
-def with_scenario_weights(
-    controller: str | type, options: Mapping[str, Any], weights: str | None
-) -> dict[str, Any]:
-    """``options`` with the scenario's weight set added where they do not set one."""
-    options = dict(options)
-    if weights is not None and "weights" not in options and has_weights(controller):
-        options["weights"] = weights
-    return options

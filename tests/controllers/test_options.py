@@ -13,7 +13,7 @@ from finroll.controllers import options as opt
 from finroll.controllers.base import ControlProblem
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.registry import REGISTRY, describe, make_controller, spec
-from finroll.controllers.weights import PAPER_Q, PAPER_R
+from finroll.controllers.weights import PAPER_Q, PAPER_R, resolve_weights
 from finroll.errors import ParameterError, UnknownNameError
 from finroll.plant.params import preset
 from finroll.studies.bench import NaiveRobustMPC
@@ -57,9 +57,17 @@ def test_bryson_is_every_optimal_controllers_default_and_the_paper_set_is_kept()
     np.testing.assert_array_equal(PAPER_Q, np.diag([1.0, 0.1, 0.1]))  # the paper, Section 4
     assert PAPER_R == 0.01 and not PAPER_Q.flags.writeable
     optimal = ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "rmpc-lmi", "rmpc-offline")
+    plain = ControlProblem(preset("paper-printed"))  # no scenario: no default set
+    bryson = resolve_weights(plain, "bryson")
     for name in optimal:
         defaults = CLASSES[name].Options()
-        assert (defaults.weights, defaults.rho) == ("bryson", 1.0), name
+        # None: the problem's default set, and without one Bryson's
+        assert (defaults.weights, defaults.rho) == (None, 1.0), name
+        w = resolve_weights(plain, defaults.weights)
+        np.testing.assert_array_equal(w.Q, bryson.Q)
+        assert w.R == bryson.R
+    paper = resolve_weights(ControlProblem(preset("paper-printed"), default_weights="paper"), None)
+    np.testing.assert_array_equal(paper.Q, PAPER_Q)
     for name in set(CLASSES) - set(optimal):
         assert "weights" not in CLASSES[name].Options.names(), name
     naive = NaiveRobustMPC(ControlProblem(preset("paper-printed")))
@@ -120,7 +128,7 @@ def test_describe_fits_an_80_column_terminal_and_lists_every_option(name: str) -
 def test_cli_lists_a_controllers_options(capsys) -> None:
     assert main(["controllers", "mpc-qp"]) == 0
     out = capsys.readouterr().out
-    assert "  weights = 'bryson'" in out and "  rho = 1" in out
+    assert "  weights = None" in out and "  rho = 1" in out and "else 'bryson'" in out
     assert "  N = 20  [samples]" in out and "Allowed: integer >= 1." in out
     assert main(["controllers", "mpc-qpp"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -28,8 +28,8 @@ def _resolved(name: str, **changes: object):
 @pytest.mark.parametrize("scenario", ["paper", "paper-consistent"])
 @pytest.mark.parametrize("wave_model", ["resonator", "none", "random-walk"])
 def test_kalman_gain_equals_dlqe_and_a_riccati_iteration(scenario: str, wave_model: str) -> None:
-    rs = _resolved(scenario, wave_model=wave_model, **SENSORS)
-    m = augmented_model(rs, rs.scenario.estimator)
+    rs = _resolved(scenario, estimator_name="kalman", wave_model=wave_model, **SENSORS)
+    m = augmented_model(rs, rs.estimator.options)
     P, M = kalman_gain(m)
     L, P_ctrl, _ = control.dlqe(m.A, np.eye(m.n), m.C, m.Q, m.R)
     # python-control returns the predictor gain L = A M (and the same a priori P)

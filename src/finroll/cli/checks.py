@@ -232,7 +232,8 @@ def estimator_option(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="NAME",
         help="estimator the controllers are given (finroll estimators; default: the "
-        "scenario's [estimator], ideal unless it says otherwise)",
+        "scenario's [estimator], ideal unless it says otherwise); the options of the "
+        "scenario's [estimator] table that NAME takes are kept",
     )
 
 

@@ -30,7 +30,7 @@ from finroll.cli.checks import (
     positive_int,
     weights_option,
 )
-from finroll.cli.estimators import add_estimators_command
+from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.progress import step_reporter
@@ -97,22 +97,11 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return 0
 
 
-def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = None) -> Any:
-    """Load the scenario (with ``--estimator``) and check the names before anything runs."""
-    from finroll.controllers.registry import spec
-    from finroll.scenario import load_scenario
-
-    sc = load_scenario(scenario)
-    for name in controllers:
-        spec(name)
-    return sc if estimator is None else sc.replace(estimator_name=estimator)
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one controller on one scenario; print or write its metrics and timing as JSON."""
     from finroll.simulation.comparison import run_comparison
 
-    sc = _prepare(args.scenario, [args.controller], args.estimator)
+    sc = prepare_scenario(args.scenario, [args.controller], args.estimator, "run")
     check_output_file(args.json or "-", "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
@@ -145,7 +134,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from finroll.report.comparison import write_comparison_report
     from finroll.simulation.comparison import run_comparison
 
-    sc, fronts = _prepare(args.scenario, args.controllers, args.estimator), fronts_of(args)
+    sc = prepare_scenario(args.scenario, args.controllers, args.estimator, "compare")
+    fronts = fronts_of(args)
     options = run_options(args.weights, args.controllers)
     check_output_dir(args.out)
     comparison = run_comparison(
@@ -167,7 +157,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from finroll.studies.bench import check_targets, naive_factory, run_bench, time_passive_hour
 
     names = args.controllers
-    _prepare(args.scenario, names or [])
+    prepare_scenario(args.scenario, names or [])
     if args.json:
         check_output_file(args.json, "--json")
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout then carries only JSON

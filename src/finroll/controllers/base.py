@@ -214,12 +214,17 @@ class ControlProblem:
         Peak encounter frequency of the scenario's sea [rad/s]
         (:func:`finroll.plant.sea.peak_encounter_frequency`); None without waves or when the
         problem was built without a scenario.
+    default_weights : {"paper", "bryson"}, mapping or None
+        The weight set an optimal controller uses when its ``weights`` option is not given
+        (:func:`~finroll.controllers.weights.resolve_weights`): the scenario's ``[controller]
+        weights``; None: ``"bryson"``.
     """
 
     params: ShipParams
     Ts: float = 0.5
     preview: Preview | None = None
     sea_frequency: float | None = None
+    default_weights: Any = None
 
     @cached_property
     def model(self) -> RollModel:

@@ -57,6 +57,12 @@ work harder). The LMI robust MPCs receive ``Q`` and ``R`` divided by ``max(diag 
 (``normalise=True``): Theorem 1's optimum is invariant to a common scale of the weights, the
 conic solver is not (Bryson's ``diag Q ~ 2e4`` made most rmpc-lmi steps fail unscaled); the
 paper's set has ``max(diag Q) = 1`` and is unchanged.
+
+Where a run's set comes from: the controller's own ``weights`` option; else the default of
+its :class:`~finroll.controllers.base.ControlProblem` (``problem.default_weights``: a
+scenario's ``[controller] weights``, which the ``paper`` scenarios set to ``"paper"``, so
+``make_controller("lqr", load_scenario("paper").resolve().problem)`` is the paper's LQR);
+else ``"bryson"``.
 """
 
 from __future__ import annotations
@@ -144,8 +150,9 @@ def bryson_weights(params: ShipParams) -> Weights:
     return Weights(_read_only(np.diag(q)), 1.0 / r["u_max"] ** 2)
 
 
-def check_weights(name: str, value: Any) -> str | Mapping[str, Any]:
-    """The ``weights`` option in canonical form: a set's name or a read-only ``{Q, R}``.
+def check_weights(name: str, value: Any) -> str | Mapping[str, Any] | None:
+    """The ``weights`` option in canonical form: a set's name, a read-only ``{Q, R}``, or None
+    (the problem's default set).
 
     Raises
     ------
@@ -153,6 +160,8 @@ def check_weights(name: str, value: Any) -> str | Mapping[str, Any]:
         Naming ``weights`` for a wrong name or type, ``weights.Q`` / ``weights.R`` for a bad
         matrix or number, and a table with other keys than ``Q`` and ``R``.
     """
+    if value is None:
+        return None
     if isinstance(value, str):
         return validate.choice(name, value, WEIGHT_SETS)
     if not isinstance(value, Mapping):
@@ -176,8 +185,9 @@ def resolve_weights(
     problem : ControlProblem or None
         Bryson's ranges are taken from ``problem.params`` (the controller's model); None
         allows only ``"paper"`` and ``{Q, R}``.
-    weights : {"paper", "bryson"} or mapping
-        The option (checked here again).
+    weights : {"paper", "bryson"}, mapping or None
+        The option (checked here again); None: the problem's ``default_weights`` (a
+        scenario's ``[controller] weights``), else ``"bryson"``.
     rho : float
         Input weight multiplier, > 0.
     normalise : bool
@@ -185,6 +195,9 @@ def resolve_weights(
     """
     rho = validate.real("rho", rho, POSITIVE)
     spec = check_weights("weights", weights)
+    if spec is None:
+        default = None if problem is None else problem.default_weights
+        spec = check_weights("default_weights", "bryson" if default is None else default)
     if spec == "paper":
         base = Weights(PAPER_Q, PAPER_R)
     elif spec == "bryson":
@@ -192,21 +205,22 @@ def resolve_weights(
             raise ParameterError("weights", spec, "'paper' or {Q, R} without a problem")
         base = bryson_weights(problem.params)
     else:
-        assert not isinstance(spec, str)  # check_weights: a name of WEIGHT_SETS or {Q, R}
+        assert isinstance(spec, Mapping)  # check_weights: a name of WEIGHT_SETS or {Q, R}
         base = Weights(spec["Q"], spec["R"])
     scale = float(np.max(np.diag(base.Q))) if normalise else 1.0
     scale = scale if scale > 0.0 else 1.0
     return Weights(_read_only(base.Q / scale), rho * base.R / scale)
 
 
-def weights_option(default: str = "bryson") -> Any:
+def weights_option(default: str | None = None) -> Any:
     """The ``weights`` option field of an optimal controller (see the module doc)."""
     return opt.option(
         default,
         "Weight set: 'bryson' scales roll rate and command by their ranges (fin-angle "
         "state unweighted), 'paper' is Q = diag(1, 0.1, 0.1), R = 0.01, or {Q, R}; see "
-        "finroll.controllers.weights.",
-        allowed=_ALLOWED,
+        "finroll.controllers.weights. None: the scenario's [controller] weights "
+        "(problem.default_weights), else 'bryson'.",
+        allowed=f"{_ALLOWED}, or None",
         check=check_weights,
     )
 

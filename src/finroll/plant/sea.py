@@ -1,41 +1,29 @@
-"""The sea of a closed-loop run: what a sea and a preview are, and the sea of a scenario.
+"""The sea of a closed-loop run: what a sea and a preview are.
 
 Two small protocols sit at the seams between the waves, the harness and the controllers:
 
-* a :class:`Sea` gives the wave roll moment [N m] on a ship at any times
-  (:class:`~finroll.plant.waves.RegularWave`, :class:`~finroll.plant.waves.IrregularSea`);
+* a :class:`Sea` answers everything a caller asks of the waves: the roll moment [N m] on a
+  ship at any times, its spectrum, its peak encounter frequency, regular or not
+  (:class:`~finroll.plant.waves.RegularWave`, :class:`~finroll.plant.waves.IrregularSea`), so
+  that no caller tests the type of a sea;
 * a :class:`Preview` gives a controller the wave moment over its next samples, when a scenario
   grants it (:class:`WavePreview`, handed over in ``ControlProblem.preview``).
 
-:func:`build_sea` builds the sea that a scenario's ``[sea]`` section describes, for the truth
-plant's speed; :data:`SEA_TYPES` are the values of its ``type``.
+The sea of a scenario is described once, by its ``[sea]`` section
+(:class:`finroll.scenario.SeaSpec`), which builds it (:meth:`~finroll.scenario.SeaSpec.build`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from finroll.errors import ParameterError
 from finroll.plant.params import ShipParams
-from finroll.plant.waves import IrregularSea, RegularWave
 
-__all__ = [
-    "SEA_TYPES",
-    "Preview",
-    "Sea",
-    "SeaDescription",
-    "WavePreview",
-    "build_sea",
-    "peak_encounter_frequency",
-]
-
-#: The sea types of a scenario: calm water, the paper's regular wave, an irregular sea.
-SEA_TYPES = ("none", "regular", "spectrum")
+__all__ = ["Preview", "Sea", "WavePreview", "peak_encounter_frequency"]
 
 
 class Sea(Protocol):
@@ -84,71 +72,6 @@ class Preview(Protocol):
     def __call__(self, t: float, n: int) -> np.ndarray:
         """The wave roll moment [N m] at the next ``n`` samples from ``t`` [s], shape (n,)."""
         ...
-
-
-class SeaDescription(Protocol):
-    """What :func:`build_sea` reads: a scenario's ``[sea]`` (:class:`finroll.scenario.SeaSpec`).
-
-    Units as in :class:`~finroll.plant.waves.RegularWave` and
-    :class:`~finroll.plant.waves.IrregularSea`; ``period`` is the regular wave's [s].
-    """
-
-    @property
-    def type(self) -> str: ...
-    @property
-    def period(self) -> float: ...
-    @property
-    def slope_amplitude(self) -> float: ...
-    @property
-    def heading(self) -> float: ...
-    @property
-    def resolved_moment_model(self) -> str: ...
-    @property
-    def spectrum(self) -> str: ...
-    @property
-    def significant_height(self) -> float: ...
-    @property
-    def peak_period(self) -> float: ...
-    @property
-    def gamma(self) -> float: ...
-    @property
-    def seed(self) -> int: ...
-    @property
-    def n_components(self) -> int: ...
-    @property
-    def omega_min(self) -> float: ...
-    @property
-    def omega_max(self) -> float: ...
-
-
-def build_sea(sea: SeaDescription, speed: float) -> RegularWave | IrregularSea | None:
-    """The waves that ``sea`` describes, for a ship at ``speed`` [m/s]; None for calm water.
-
-    Raises
-    ------
-    ParameterError
-        For a ``sea.type`` that is not one of :data:`SEA_TYPES`, or a wave parameter out of
-        its range.
-    """
-    kw: dict[str, Any]  # mixed values for the wave's keywords
-    kw = {"heading": sea.heading, "speed": speed, "moment_model": sea.resolved_moment_model}
-    if sea.type == "regular":
-        return RegularWave(2.0 * math.pi / sea.period, sea.slope_amplitude, **kw)
-    if sea.type == "spectrum":
-        return IrregularSea(
-            sea.significant_height,
-            sea.peak_period,
-            spectrum=sea.spectrum,
-            gamma=sea.gamma,
-            seed=sea.seed,
-            n_components=sea.n_components,
-            omega_min=sea.omega_min,
-            omega_max=sea.omega_max,
-            **kw,
-        )
-    if sea.type != "none":
-        raise ParameterError("sea.type", sea.type, "one of " + ", ".join(map(repr, SEA_TYPES)))
-    return None
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,7 @@ def comparison_document(
         f"Estimator: {sc.estimator.estimator_name}; sensors: "
         f"{'as in [sensors]' if sc.sensors is not None else 'perfect'}; command delay: "
         f"{sc.controller.command_delay}."
+        + "".join(f" Note: {n}." for n in comparison.resolved.notes())
     )
     doc.heading("Summary")
     header = ["controller", "outcome", *(t for _, t in SUMMARY_COLUMNS)]

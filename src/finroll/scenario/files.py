@@ -20,8 +20,8 @@ from typing import Any
 from finroll.errors import ScenarioError, UnknownNameError
 from finroll.scenario.resolved import ResolvedScenario
 from finroll.scenario.scenario import Scenario
-from finroll.scenario.schema import SI_OF, check_type, key_path, keyed_fields
-from finroll.scenario.sections import SEA_TYPES, SECTIONS, PlantSpec, SeaSpec
+from finroll.scenario.schema import check_type, key_path, keyed_fields, si_value
+from finroll.scenario.sections import SEA_TYPES, SECTIONS, EstimatorSpec, PlantSpec, SeaSpec
 
 __all__ = [
     "MAX_FILE_BYTES",
@@ -48,6 +48,9 @@ def _parse(cls: type, raw: Any, section: str) -> dict[str, Any]:
         where = f" for sea.type = {sea_type!r}"
     extra = {PlantSpec: {"overrides"}, Scenario: set(SECTIONS)}.get(cls, set())
     out: dict[str, Any] = {}
+    if cls is EstimatorSpec:  # name, and the options of that estimator (checked by it)
+        out["options"] = tuple((k, v) for k, v in raw.items() if k not in fields)
+        extra = {k for k, _ in out["options"]}
     for key, value in raw.items():
         path = key_path(section, key)
         if key in extra:
@@ -59,7 +62,7 @@ def _parse(cls: type, raw: Any, section: str) -> dict[str, Any]:
             raise ScenarioError(f"unknown key {path!r}{where}{hint}; known: {', '.join(known)}")
         m = fields[key].metadata
         value = check_type(path, value, m["kind"])
-        out[fields[key].name] = SI_OF[m["unit"]](value) if m["kind"] is float else value
+        out[fields[key].name] = si_value(m["unit"], value) if m["kind"] is float else value
     if cls is PlantSpec and "overrides" in raw:
         if not isinstance(raw["overrides"], Mapping):
             raise ScenarioError("plant.overrides: expected a table of ShipParams fields")

@@ -16,11 +16,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from finroll import fields as fl
 from finroll.errors import FinrollError, ParameterError, ScenarioError, UnknownNameError
 from finroll.plant.params import ShipParams, preset
-from finroll.plant.sea import Sea, build_sea
+from finroll.plant.sea import Sea
 from finroll.scenario.resolved import ResolvedScenario
-from finroll.scenario.schema import FILE_OF, file_field, keyed_fields, validate_section
+from finroll.scenario.schema import CONVERTED_UNITS, file_value, keyed_fields, validate_section
 from finroll.scenario.sections import (
     OPTIONAL_SECTIONS,
     SECTIONS,
@@ -34,6 +35,7 @@ from finroll.scenario.sections import (
     TruthSpec,
 )
 from finroll.units import to_deg
+from finroll.validate import Interval
 
 if TYPE_CHECKING:
     from finroll.controllers.base import ControlProblem
@@ -59,11 +61,25 @@ class Scenario:
         Where the scenario came from (not compared).
     """
 
-    name: str = file_field("name", "custom", kind=str)
-    description: str = file_field("description", "", kind=str)
-    duration: float = file_field("duration_s", 200.0, "(0, 604800]")
-    Ts: float = file_field("Ts_s", 0.5, "(0, 10]")
-    transient: float = file_field("transient_s", 0.0, "[0, inf)")
+    name: str = fl.text("custom", "The scenario's name.", key="name")
+    description: str = fl.text("", "One line on what it is.", key="description")
+    duration: float = fl.real(
+        200.0,
+        "Run length.",
+        unit="s",
+        within=Interval(0.0, 604800.0, lo_open=True),
+        key="duration_s",
+    )
+    Ts: float = fl.real(
+        0.5, "Sample time.", unit="s", within=Interval(0.0, 10.0, lo_open=True), key="Ts_s"
+    )
+    transient: float = fl.real(
+        0.0,
+        "Start of the after-transient window.",
+        unit="s",
+        within=Interval(0.0),
+        key="transient_s",
+    )
     plant: PlantSpec = field(default_factory=PlantSpec)
     initial: InitialSpec = field(default_factory=InitialSpec)
     sea: SeaSpec = field(default_factory=SeaSpec)
@@ -155,11 +171,30 @@ class Scenario:
         """
         params = self.controller_params()
         truth = self._truth_of(params)
-        return ResolvedScenario(self, params, truth, build_sea(self.sea, truth.speed), self.x0)
+        return ResolvedScenario(
+            self,
+            params,
+            truth,
+            self.sea.build(truth.speed),
+            self.x0,
+            sensors=self.sensors,
+            estimator=self.estimator.choice,
+            command_delay=self.controller.command_delay,
+            preview_granted=self.controller.preview,
+            default_weights=self.controller.weights,
+            noise_std=(self.noise.roll_std, self.noise.rate_std),
+            noise_seed=self.noise.noise_seed,
+        )
+
+    def with_estimator(self, name: str) -> Scenario:
+        """The scenario run with estimator ``name`` (``--estimator NAME``): the options of its
+        ``[estimator]`` table that ``name`` takes are kept, the others dropped
+        (:meth:`~finroll.scenario.sensing.EstimatorSpec.with_name`)."""
+        return dataclasses.replace(self, estimator=self.estimator.with_name(name))
 
     def make_sea(self) -> Sea | None:
         """The sea, built with the truth's speed (None when ``sea.type = "none"``)."""
-        return build_sea(self.sea, self.truth_params().speed)
+        return self.sea.build(self.truth_params().speed)
 
     def wave_moment(self, t: np.ndarray) -> np.ndarray:
         """Truth wave roll moment [N m] at times ``t`` [s] (zeros without waves)."""
@@ -176,10 +211,16 @@ class Scenario:
 
         Keys are top-level fields (``duration``, ``Ts``, ``sea=SeaSpec(...)``) or section
         fields, all names unique: ``seed`` (the sea's), ``Hs``, ``inertia_rel``, ``roll0``,
-        ``noise_seed``, ``preview``, ``overrides={"fin_lever": 12.0}``...
+        ``noise_seed``, ``preview``, ``overrides={"fin_lever": 12.0}``, ``estimator_name``,
+        and the options of the estimators (``wave_model``, ``order``, ...: added to the
+        ``[estimator]`` table and checked against its estimator)...
         """
+        from finroll.estimation.registry import ESTIMATORS
+
         top = {f.name for f in dataclasses.fields(Scenario)}
         owner = {f.name: s for s, c in SECTIONS.items() for f in dataclasses.fields(c)}
+        owner.pop("options")  # the estimator's options are named one by one
+        owner |= {n: "estimator" for e in ESTIMATORS.values() for n in e.options.names()}
         direct: dict[str, Any] = {}
         per_section: dict[str, dict[str, Any]] = {}
         for key, value in changes.items():
@@ -194,6 +235,10 @@ class Scenario:
             current = direct.get(sec, getattr(self, sec))
             if current is None:  # the sensors of a scenario without them: the defaults
                 current = SECTIONS[sec]()
+            if sec == "estimator":
+                name = ch.pop("estimator_name", current.estimator_name)
+                ch = {"options": tuple({**dict(current.options), **ch}.items())}
+                ch["estimator_name"] = name
             direct[sec] = dataclasses.replace(current, **ch)
         return dataclasses.replace(self, **direct)
 
@@ -205,6 +250,8 @@ class Scenario:
             if value is None:  # no [sensors]
                 continue
             emitted = _emit(value)
+            if sec == "estimator":
+                emitted.update(value.emitted())
             if emitted or sec not in OPTIONAL_SECTIONS:
                 out[sec] = emitted
         out["plant"]["overrides"] = dict(self.plant.overrides)
@@ -220,7 +267,7 @@ def _emit(obj: Any) -> dict[str, Any]:
             continue
         if not m["emit_default"] and value == f.default:
             continue
-        if m["unit"]:  # round away the ulp a unit conversion adds: 12 deg stays 12
-            value = float(f"{FILE_OF[m['unit']](value):.15g}")
+        if m["unit"] in CONVERTED_UNITS:  # round away the ulp a conversion adds: 12 deg stays 12
+            value = float(f"{file_value(m['unit'], value):.15g}")
         out[m["key"]] = value
     return out

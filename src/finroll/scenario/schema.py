@@ -1,8 +1,10 @@
 """The schema of file keys behind the scenario dataclasses: key, unit, kind and range.
 
-Each scenario field carries its file key, file unit, type and allowed range as dataclass
-metadata (:func:`file_field`); :func:`validate_section` checks a section against it and names
-the key path in every error, and the unit tables convert between file units (deg, kn) and SI.
+Each scenario field is made by a helper of :mod:`finroll.fields` (the idiom of controller and
+estimator options too) with its file ``key``, file ``unit``, type and allowed range (an
+:class:`~finroll.validate.Interval` in the file unit) in its metadata;
+:func:`validate_section` checks a section against it and names the key path in every error,
+and :func:`si_value` / :func:`file_value` convert between file units (deg, kn) and SI.
 """
 
 from __future__ import annotations
@@ -10,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
-from dataclasses import field
 from typing import Any
 
 import numpy as np
@@ -19,12 +20,14 @@ from finroll.errors import ScenarioError
 from finroll.units import from_deg, kn_to_ms, ms_to_kn, to_deg
 
 __all__ = [
+    "CONVERTED_UNITS",
     "FILE_OF",
     "SI_OF",
     "check_type",
-    "file_field",
+    "file_value",
     "key_path",
     "keyed_fields",
+    "si_value",
     "validate_section",
 ]
 
@@ -47,45 +50,24 @@ FILE_OF: dict[str, _Convert] = {
     "deg/sqrt(h)": lambda v: to_deg(v) / _PER_SQRT_H,
     "deg/s/sqrt(h)": lambda v: to_deg(v) / _PER_SQRT_H,
 }
+#: The file units that differ from SI (every other unit is SI already: no conversion).
+CONVERTED_UNITS = frozenset(SI_OF) - {""}
 _WANT = {float: "a finite number", int: "an integer", bool: "true or false", str: "a string"}
 
 
-def file_field(
-    key: str,
-    default: Any,
-    rng: str = "",
-    unit: str = "",
-    kind: type = float,
-    choices: tuple[str, ...] | None = None,
-    seas: tuple[str, ...] | None = None,
-    emit_default: bool = True,
-) -> Any:
-    """A field with its file ``key``, file ``unit``, ``kind`` and range ``rng`` ("(0, 60]").
+def si_value(unit: str, value: float) -> float:
+    """A file value in ``unit`` as SI (deg -> rad, kn -> m/s; an SI unit unchanged)."""
+    return SI_OF.get(unit, float)(value)
 
-    ``emit_default=False``: :meth:`Scenario.to_dict` leaves the key out while it holds its
-    default (keys added later, so that the dict, and the sweep run keys made from it, of a
-    scenario that does not use them stay what they were).
-    """
-    lo, hi = (float(v) for v in rng[1:-1].split(",")) if rng else (-math.inf, math.inf)
-    bounds = rng[0] + rng[-1] if rng else "[]"
-    return field(
-        default=default,
-        metadata={
-            "key": key,
-            "kind": kind,
-            "unit": unit,
-            "lo": lo,
-            "hi": hi,
-            "bounds": bounds,
-            "choices": choices,
-            "seas": seas,
-            "emit_default": emit_default,
-        },
-    )
+
+def file_value(unit: str, value: float) -> float:
+    """An SI value in the file ``unit`` (the inverse of :func:`si_value`)."""
+    return FILE_OF.get(unit, float)(value)
 
 
 def keyed_fields(obj_or_cls: Any) -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(obj_or_cls) if "key" in f.metadata]
+    """The fields of a section that are file keys (metadata ``key`` set)."""
+    return [f for f in dataclasses.fields(obj_or_cls) if f.metadata.get("key")]
 
 
 def key_path(section: str, key: str) -> str:
@@ -121,12 +103,13 @@ def validate_section(obj: Any, section: str) -> None:
         if m["choices"] is not None and value not in m["choices"]:
             allowed = ", ".join(repr(c) for c in m["choices"])
             raise ScenarioError(f"{where} = {value!r} is not allowed: must be one of {allowed}")
-        if m["kind"] in (float, int):
-            shown = FILE_OF[m["unit"]](value) if m["kind"] is float else value
-            lo, hi, (lb, hb) = m["lo"], m["hi"], m["bounds"]
+        within = m["within"]
+        if m["kind"] in (float, int) and within is not None:
+            shown = file_value(m["unit"], value) if m["kind"] is float else value
             tol = 1e-12 * max(1.0, abs(shown))  # a unit conversion may add an ulp
-            ok_lo = shown > lo if lb == "(" else shown >= lo - tol
-            ok_hi = shown < hi if hb == ")" else shown <= hi + tol
+            ok_lo = shown > within.lo if within.lo_open else shown >= within.lo - tol
+            ok_hi = shown < within.hi if within.hi_open else shown <= within.hi + tol
             if not (ok_lo and ok_hi):
-                rng = f"{lb}{lo:g}, {hi:g}{hb}"
-                raise ScenarioError(f"{where} = {shown!r} is out of range: must be in {rng}")
+                raise ScenarioError(
+                    f"{where} = {shown!r} is out of range: must be in {within.bracket()}"
+                )

@@ -2,12 +2,15 @@
 
 ``[plant]`` (the controller's model), ``[initial]`` (the true initial state), ``[sea]`` (the
 waves), ``[truth]`` (how the truth plant differs), ``[noise]`` (measurement noise) and
-``[controller]`` (what a controller may know). Each field carries its file key, unit and range
-(:func:`~finroll.scenario.schema.file_field`); :class:`finroll.scenario.Scenario` holds one of
-each. The choices of ``sea.type``, ``sea.spectrum`` and ``sea.moment_model`` are the plant's
-tables (:data:`~finroll.plant.sea.SEA_TYPES`, :data:`~finroll.plant.waves.SPECTRA`,
-:data:`~finroll.plant.waves.MOMENT_MODELS`); :func:`~finroll.plant.sea.build_sea` turns a
-``[sea]`` section into the waves.
+``[controller]`` (what a controller may know). Each field is declared with a helper of
+:mod:`finroll.fields` carrying its file key, unit, range and doc; :class:`finroll.scenario.Scenario`
+holds one of each. The choices and ranges the plant has are the plant's
+(:data:`~finroll.plant.waves.SPECTRA`, :data:`~finroll.plant.waves.MOMENT_MODELS`,
+:data:`~finroll.plant.waves.GAMMA_RANGE`, ...). :class:`SeaSpec` is the one description of a
+sea: :meth:`SeaSpec.build` makes its realisation
+(:class:`~finroll.plant.waves.RegularWave`, :class:`~finroll.plant.waves.IrregularSea`), and
+it answers what callers ask of the description (:attr:`SeaSpec.calm`,
+:attr:`SeaSpec.irregular`) so that they do not compare ``type`` strings.
 """
 
 from __future__ import annotations
@@ -16,13 +19,21 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from finroll.errors import ScenarioError
+from finroll import fields as fl
+from finroll.errors import ParameterError, ScenarioError
 from finroll.plant.params import PRESETS
-from finroll.plant.sea import SEA_TYPES, build_sea
 from finroll.plant.sea_states import sea_state
-from finroll.plant.waves import MOMENT_MODELS, SPECTRA
-from finroll.scenario.schema import check_type, file_field, validate_section
+from finroll.plant.waves import (
+    GAMMA_RANGE,
+    MOMENT_MODELS,
+    SLOPE_RANGE,
+    SPECTRA,
+    IrregularSea,
+    RegularWave,
+)
+from finroll.scenario.schema import check_type, validate_section
 from finroll.scenario.sensing import EstimatorSpec, SensorSpec
+from finroll.validate import Interval
 
 __all__ = [
     "COMMAND_DELAYS",
@@ -40,10 +51,14 @@ __all__ = [
     "build_sea",
 ]
 
+#: The sea types of a scenario: calm water, the paper's regular wave, an irregular sea.
+SEA_TYPES = ("none", "regular", "spectrum")
 #: When a command acts (``controller.command_delay``).
 COMMAND_DELAYS = ("none", "one-sample", "measured")
 
 _REG, _SPEC, _BOTH = ("regular",), ("spectrum",), ("regular", "spectrum")
+_ANGLE, _REL, _STD = Interval(-90.0, 90.0), Interval(-0.5, 0.5), Interval(0.0, 10.0)
+_SEED, _BAND = Interval(0.0), Interval(0.0, 10.0, lo_open=True)
 #: The named weight sets (:data:`finroll.controllers.weights.WEIGHT_SETS`; not imported from
 #: there, so that reading a scenario does not import the controllers and CasADi).
 WEIGHT_SETS = ("paper", "bryson")
@@ -64,8 +79,17 @@ class PlantSpec:
         ``overrides``; a mapping is accepted and normalised). Validated by ``ShipParams``.
     """
 
-    preset: str = file_field("preset", "paper-consistent", kind=str, choices=tuple(PRESETS))
-    speed: float | None = file_field("speed_kn", None, "(0, 60]", "kn")
+    preset: str = fl.choice(
+        "paper-consistent", "The controller's model preset.", tuple(PRESETS), key="preset"
+    )
+    speed: float | None = fl.real(
+        None,
+        "Ship speed replacing the preset's; none keeps it.",
+        unit="kn",
+        within=Interval(0.0, 60.0, lo_open=True),
+        optional=True,
+        key="speed_kn",
+    )
     overrides: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
@@ -84,9 +108,11 @@ class PlantSpec:
 class InitialSpec:
     """``[initial]``: true initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad]."""
 
-    roll0: float = file_field("roll0_deg", 0.0, "[-90, 90]", "deg")
-    rate0: float = file_field("rate0_deg_s", 0.0, "[-90, 90]", "deg/s")
-    fin0: float = file_field("fin0_deg", 0.0, "[-90, 90]", "deg")
+    roll0: float = fl.real(0.0, "True initial roll.", unit="deg", within=_ANGLE, key="roll0_deg")
+    rate0: float = fl.real(
+        0.0, "True initial roll rate.", unit="deg/s", within=_ANGLE, key="rate0_deg_s"
+    )
+    fin0: float = fl.real(0.0, "True initial fin angle.", unit="deg", within=_ANGLE, key="fin0_deg")
 
     def __post_init__(self) -> None:
         validate_section(self, "initial")
@@ -113,31 +139,106 @@ class SeaSpec:
         Synthesis seed, number of components, frequency band [rad/s].
     """
 
-    type: str = file_field("type", "none", kind=str, choices=SEA_TYPES)
-    period: float = file_field("period_s", 15.0, "(0, 100]", seas=_REG)
-    slope_amplitude: float = file_field("slope_amplitude_rad", 0.10, "[0, 0.5)", seas=_REG)
-    heading: float = file_field("heading_deg", math.pi / 2, "[-360, 360]", "deg", seas=_BOTH)
-    moment_model: str | None = file_field(
-        "moment_model", None, kind=str, choices=MOMENT_MODELS, seas=_BOTH
+    type: str = fl.choice(
+        "none", "Calm water, a regular wave or a spectrum.", SEA_TYPES, key="type"
     )
-    spectrum: str = file_field("spectrum", "jonswap", kind=str, choices=tuple(SPECTRA), seas=_SPEC)
-    Hs: float | None = file_field("Hs_m", None, "[0, 20]", seas=_SPEC)
-    Tp: float | None = file_field("Tp_s", None, "(0, 30]", seas=_SPEC)
-    gamma: float = file_field("gamma", 3.3, "[1, 7]", seas=_SPEC)
-    sea_state: int | None = file_field("sea_state", None, "[4, 7]", kind=int, seas=_SPEC)
-    seed: int = file_field("seed", 0, "[0, inf)", kind=int, seas=_SPEC)
-    n_components: int = file_field("n_components", 200, "[100, 10000]", kind=int, seas=_SPEC)
-    omega_min: float = file_field("omega_min_rad_s", 0.2, "(0, 10]", seas=_SPEC)
-    omega_max: float = file_field("omega_max_rad_s", 3.0, "(0, 10]", seas=_SPEC)
+    period: float = fl.real(
+        15.0,
+        "Regular wave period.",
+        unit="s",
+        within=Interval(0.0, 100.0, lo_open=True),
+        key="period_s",
+        seas=_REG,
+    )
+    slope_amplitude: float = fl.real(
+        0.10,
+        "Regular wave slope amplitude alpha_max.",
+        unit="rad",
+        within=SLOPE_RANGE,
+        key="slope_amplitude_rad",
+        seas=_REG,
+    )
+    heading: float = fl.real(
+        math.pi / 2,
+        "Wave heading: 90 beam sea, 180 head sea, 0 following sea.",
+        unit="deg",
+        within=Interval(-360.0, 360.0),
+        key="heading_deg",
+        seas=_BOTH,
+    )
+    moment_model: str | None = fl.choice(
+        None,
+        "Roll moment model; none: 'paper' on a regular wave, 'froude-krylov' on a spectrum.",
+        MOMENT_MODELS,
+        optional=True,
+        key="moment_model",
+        seas=_BOTH,
+    )
+    spectrum: str = fl.choice(
+        "jonswap", "The wave spectrum.", tuple(SPECTRA), key="spectrum", seas=_SPEC
+    )
+    Hs: float | None = fl.real(
+        None,
+        "Significant wave height; none: from sea_state.",
+        unit="m",
+        within=Interval(0.0, 20.0),
+        optional=True,
+        key="Hs_m",
+        seas=_SPEC,
+    )
+    Tp: float | None = fl.real(
+        None,
+        "Peak period; none: from sea_state.",
+        unit="s",
+        within=Interval(0.0, 30.0, lo_open=True),
+        optional=True,
+        key="Tp_s",
+        seas=_SPEC,
+    )
+    gamma: float = fl.real(
+        3.3, "JONSWAP peak enhancement.", within=GAMMA_RANGE, key="gamma", seas=_SPEC
+    )
+    sea_state: int | None = fl.integer(
+        None,
+        "WMO sea state code (Bales 1983 mean Hs, most probable Tp).",
+        within=Interval(4, 7),
+        optional=True,
+        key="sea_state",
+        seas=_SPEC,
+    )
+    seed: int = fl.integer(0, "Synthesis seed.", within=_SEED, key="seed", seas=_SPEC)
+    n_components: int = fl.integer(
+        200,
+        "Number of synthesised components.",
+        within=Interval(100, 10000),
+        key="n_components",
+        seas=_SPEC,
+    )
+    omega_min: float = fl.real(
+        0.2,
+        "Bottom of the synthesised band.",
+        unit="rad/s",
+        within=_BAND,
+        key="omega_min_rad_s",
+        seas=_SPEC,
+    )
+    omega_max: float = fl.real(
+        3.0,
+        "Top of the synthesised band.",
+        unit="rad/s",
+        within=_BAND,
+        key="omega_max_rad_s",
+        seas=_SPEC,
+    )
 
     def __post_init__(self) -> None:
         validate_section(self, "sea")
-        if self.type == "spectrum" and self.omega_min >= self.omega_max:
+        if self.irregular and self.omega_min >= self.omega_max:
             raise ScenarioError(
                 f"sea.omega_max_rad_s = {self.omega_max!r} must exceed sea.omega_min_rad_s"
             )
         for name in ("Hs_m", "Tp_s"):
-            if self.type == "spectrum" and getattr(self, name[:2]) is None and not self.sea_state:
+            if self.irregular and getattr(self, name[:2]) is None and not self.sea_state:
                 raise ScenarioError(f"sea.{name}: required for a spectrum (or give sea.sea_state)")
 
     @property
@@ -151,11 +252,57 @@ class SeaSpec:
         return self.Tp if self.Tp is not None else sea_state(self.sea_state).Tp
 
     @property
+    def calm(self) -> bool:
+        """True for calm water (``type = "none"``)."""
+        return self.type == "none"
+
+    @property
+    def irregular(self) -> bool:
+        """True for an irregular sea (``type = "spectrum"``): it has a seed, Hs and a sea state."""
+        return self.type == "spectrum"
+
+    @property
     def resolved_moment_model(self) -> str:
         """The roll moment model used: ``moment_model`` or the type's default."""
         if self.moment_model is not None:
             return self.moment_model
         return "paper" if self.type == "regular" else "froude-krylov"
+
+    def build(self, speed: float) -> RegularWave | IrregularSea | None:
+        """The waves this section describes, for a ship at ``speed`` [m/s]; None when calm.
+
+        Raises
+        ------
+        ParameterError
+            For a wave parameter out of the plant's range.
+        """
+        kw: dict[str, Any] = {  # mixed values for the wave's keywords
+            "heading": self.heading,
+            "speed": speed,
+            "moment_model": self.resolved_moment_model,
+        }
+        if self.calm:
+            return None
+        if not self.irregular:
+            return RegularWave(2.0 * math.pi / self.period, self.slope_amplitude, **kw)
+        return IrregularSea(
+            self.significant_height,
+            self.peak_period,
+            spectrum=self.spectrum,
+            gamma=self.gamma,
+            seed=self.seed,
+            n_components=self.n_components,
+            omega_min=self.omega_min,
+            omega_max=self.omega_max,
+            **kw,
+        )
+
+
+def build_sea(sea: SeaSpec, speed: float) -> RegularWave | IrregularSea | None:
+    """``sea.build(speed)``: the waves of a ``[sea]`` section for a ship at ``speed`` [m/s]."""
+    if not isinstance(sea, SeaSpec):
+        raise ParameterError("sea", sea, "a SeaSpec (a scenario's [sea] section)")
+    return sea.build(speed)
 
 
 @dataclass(frozen=True)
@@ -167,10 +314,10 @@ class TruthSpec:
     ``fin_lift_rel`` scales ``lift_slope``. Each in [-0.5, 0.5].
     """
 
-    inertia_rel: float = file_field("inertia_rel", 0.0, "[-0.5, 0.5]")
-    damping_rel: float = file_field("damping_rel", 0.0, "[-0.5, 0.5]")
-    GM_rel: float = file_field("GM_rel", 0.0, "[-0.5, 0.5]")
-    fin_lift_rel: float = file_field("fin_lift_rel", 0.0, "[-0.5, 0.5]")
+    inertia_rel: float = fl.real(0.0, "Scales inertia.", within=_REL, key="inertia_rel")
+    damping_rel: float = fl.real(0.0, "Scales kp and kpp.", within=_REL, key="damping_rel")
+    GM_rel: float = fl.real(0.0, "Scales c1 (c3, c5 kept).", within=_REL, key="GM_rel")
+    fin_lift_rel: float = fl.real(0.0, "Scales lift_slope.", within=_REL, key="fin_lift_rel")
 
     def __post_init__(self) -> None:
         validate_section(self, "truth")
@@ -184,9 +331,13 @@ class NoiseSpec:
     :meth:`Scenario.replace` can take either by name.
     """
 
-    roll_std: float = file_field("roll_std_deg", 0.0, "[0, 10]", "deg")
-    rate_std: float = file_field("rate_std_deg_s", 0.0, "[0, 10]", "deg/s")
-    noise_seed: int = file_field("seed", 0, "[0, inf)", kind=int)
+    roll_std: float = fl.real(
+        0.0, "Roll noise standard deviation.", unit="deg", within=_STD, key="roll_std_deg"
+    )
+    rate_std: float = fl.real(
+        0.0, "Rate noise standard deviation.", unit="deg/s", within=_STD, key="rate_std_deg_s"
+    )
+    noise_seed: int = fl.integer(0, "Seed of the noise.", within=_SEED, key="seed")
 
     def __post_init__(self) -> None:
         validate_section(self, "noise")
@@ -211,10 +362,20 @@ class AccessSpec:
         deadline miss, longer than ``Ts``, holds the old command for the whole sample).
     """
 
-    preview: bool = file_field("preview", False, kind=bool)
-    weights: str | None = file_field("weights", None, kind=str, choices=WEIGHT_SETS)
-    command_delay: str = file_field(
-        "command_delay", "none", kind=str, choices=COMMAND_DELAYS, emit_default=False
+    preview: bool = fl.flag(False, "Grant the wave moment preview.", key="preview")
+    weights: str | None = fl.choice(
+        None,
+        "Default weight set of the optimal controllers; none: 'bryson'.",
+        WEIGHT_SETS,
+        optional=True,
+        key="weights",
+    )
+    command_delay: str = fl.choice(
+        "none",
+        "When a command reaches the fin.",
+        COMMAND_DELAYS,
+        key="command_delay",
+        emit_default=False,
     )
 
     def __post_init__(self) -> None:

@@ -6,23 +6,29 @@ bias (constant plus random walk) and a first-order bandwidth, and a measurement 
 samples. A scenario without the table measures perfectly (the paper's scenarios); a table,
 even empty, starts from the MRU-grade defaults of docs/scenarios.md. ``[estimator]`` says
 which estimator turns the measurements into the state (and the wave moment) the controller
-is given: ``ideal`` (the default: today's behaviour), ``kalman``, ``ekf``
-(:mod:`finroll.estimation`).
+is given: ``ideal`` (the default: the true state, so the sensors are recorded but not read),
+``kalman``, ``ekf`` (:mod:`finroll.estimation`), and that estimator's options (its wave model:
+the wave models are registered with their designs in :mod:`finroll.estimation.design`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-from finroll.errors import ScenarioError
-from finroll.scenario.schema import file_field, validate_section
+from finroll import fields as fl
+from finroll.errors import ParameterError, ScenarioError, UnknownNameError
+from finroll.scenario.schema import validate_section
+from finroll.validate import Interval
 
-__all__ = ["WAVE_MODELS", "EstimatorSpec", "SensorSpec"]
+if TYPE_CHECKING:
+    from finroll.estimation.registry import EstimatorChoice
 
-#: The wave-moment models of a Kalman filter (``estimator.wave_model``); "auto" picks the
-#: resonator for a regular wave, the fitted spectrum for an irregular sea, none in calm water.
-WAVE_MODELS = ("auto", "resonator", "spectrum", "random-walk", "none")
+__all__ = ["EstimatorSpec", "SensorSpec"]
+
+_NOISE, _BIAS, _WALK = Interval(0.0, 5.0), Interval(-5.0, 5.0), Interval(0.0, 10.0)
+_BANDWIDTH = Interval(0.0, 1000.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -53,24 +59,72 @@ class SensorSpec:
         starts, so every controller of one comparison sees the same errors.
     """
 
-    roll_noise_std: float = file_field("roll_noise_std_deg", math.radians(0.05), "[0, 5]", "deg")
-    roll_bias: float = file_field("roll_bias_deg", 0.0, "[-5, 5]", "deg")
-    roll_bias_walk: float = file_field(
-        "roll_bias_walk_deg_per_sqrt_h", 0.0, "[0, 10]", "deg/sqrt(h)"
+    roll_noise_std: float = fl.real(
+        math.radians(0.05),
+        "White roll noise.",
+        unit="deg",
+        within=_NOISE,
+        key="roll_noise_std_deg",
     )
-    roll_bandwidth: float | None = file_field("roll_bandwidth_hz", None, "(0, 1000]")
-    rate_noise_std: float = file_field(
-        "rate_noise_std_deg_s", math.radians(0.02), "[0, 5]", "deg/s"
+    roll_bias: float = fl.real(
+        0.0, "Constant roll bias.", unit="deg", within=_BIAS, key="roll_bias_deg"
     )
-    rate_bias: float = file_field("rate_bias_deg_s", 0.0, "[-5, 5]", "deg/s")
-    rate_bias_walk: float = file_field(
-        "rate_bias_walk_deg_s_per_sqrt_h", 0.0, "[0, 10]", "deg/s/sqrt(h)"
+    roll_bias_walk: float = fl.real(
+        0.0,
+        "Roll bias random walk.",
+        unit="deg/sqrt(h)",
+        within=_WALK,
+        key="roll_bias_walk_deg_per_sqrt_h",
     )
-    rate_bandwidth: float | None = file_field("rate_bandwidth_hz", None, "(0, 1000]")
-    fin_measured: bool = file_field("fin_measured", True, kind=bool)
-    fin_noise_std: float = file_field("fin_noise_std_deg", math.radians(0.1), "[0, 5]", "deg")
-    delay_samples: int = file_field("delay_samples", 0, "[0, 20]", kind=int)
-    sensor_seed: int = file_field("seed", 0, "[0, inf)", kind=int)
+    roll_bandwidth: float | None = fl.real(
+        None,
+        "First-order roll bandwidth; none: no filter.",
+        unit="Hz",
+        within=_BANDWIDTH,
+        optional=True,
+        key="roll_bandwidth_hz",
+    )
+    rate_noise_std: float = fl.real(
+        math.radians(0.02),
+        "White rate noise.",
+        unit="deg/s",
+        within=_NOISE,
+        key="rate_noise_std_deg_s",
+    )
+    rate_bias: float = fl.real(
+        0.0, "Constant rate bias.", unit="deg/s", within=_BIAS, key="rate_bias_deg_s"
+    )
+    rate_bias_walk: float = fl.real(
+        0.0,
+        "Rate bias random walk.",
+        unit="deg/s/sqrt(h)",
+        within=_WALK,
+        key="rate_bias_walk_deg_s_per_sqrt_h",
+    )
+    rate_bandwidth: float | None = fl.real(
+        None,
+        "First-order rate bandwidth; none: no filter.",
+        unit="Hz",
+        within=_BANDWIDTH,
+        optional=True,
+        key="rate_bandwidth_hz",
+    )
+    fin_measured: bool = fl.flag(True, "The fin angle is measured.", key="fin_measured")
+    fin_noise_std: float = fl.real(
+        math.radians(0.1),
+        "White fin angle noise.",
+        unit="deg",
+        within=_NOISE,
+        key="fin_noise_std_deg",
+    )
+    delay_samples: int = fl.integer(
+        0,
+        "Measurement delay of every channel.",
+        unit="samples",
+        within=Interval(0, 20),
+        key="delay_samples",
+    )
+    sensor_seed: int = fl.integer(0, "Seed of the sensor errors.", within=Interval(0), key="seed")
 
     def __post_init__(self) -> None:
         validate_section(self, "sensors")
@@ -83,39 +137,63 @@ class SensorSpec:
 
 @dataclass(frozen=True)
 class EstimatorSpec:
-    """``[estimator]``: which estimator the controllers are given, and its wave model.
+    """``[estimator]``: which estimator the controllers are given, and its options.
 
     Attributes
     ----------
     estimator_name : str
         Registered estimator name (file key ``name``; ``finroll estimators`` lists them).
-    wave_model : str
-        One of :data:`WAVE_MODELS`.
-    wave_model_order : int
-        Order of the shaping filter fitted to the sea's roll-moment spectrum (2, 4 or 6).
-    wave_zeta : float or None
-        Damping ratio of the resonator; None: 0.01 on a regular wave, 0.05 at sea.
-    moment_noise_frac : float or None
-        White roll-moment noise the filter allows beside its wave model, as a fraction of
-        the sea's moment variance times Ts [-]; None: 0.01 (1.0 without a wave model).
-    ekf_substeps : int
-        RK4 substeps of the EKF's model per sample.
+    options : tuple of (str, value)
+        The other keys of the table: options of that estimator
+        (:mod:`finroll.estimation.options`; ``ideal`` takes none), as written, sorted by
+        name, those at their default left out (a mapping is accepted and normalised).
+        Checked against the estimator's options class here: an unknown option, a value out
+        of range, or an option of an estimator that takes none is a one-line
+        :class:`~finroll.errors.ScenarioError` naming ``estimator.KEY``.
     """
 
-    estimator_name: str = file_field("name", "ideal", kind=str, emit_default=False)
-    wave_model: str = file_field(
-        "wave_model", "auto", kind=str, choices=WAVE_MODELS, emit_default=False
+    estimator_name: str = fl.text(
+        "ideal", "Registered estimator (finroll estimators).", key="name", emit_default=False
     )
-    wave_model_order: int = file_field("order", 4, "[2, 6]", kind=int, emit_default=False)
-    wave_zeta: float | None = file_field("zeta", None, "(0, 1]", emit_default=False)
-    moment_noise_frac: float | None = file_field(
-        "moment_noise_frac", None, "[0, 100]", emit_default=False
-    )
-    ekf_substeps: int = file_field("substeps", 8, "[1, 50]", kind=int, emit_default=False)
+    options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         validate_section(self, "estimator")
-        if self.wave_model_order % 2:
-            raise ScenarioError(
-                f"estimator.order = {self.wave_model_order!r} is not allowed: must be 2, 4 or 6"
-            )
+        items = dict(self.options)
+        choice = _checked_choice(self.estimator_name, items)
+        defaults = type(choice.options)().to_dict()  # an option at its default is no change
+        given = sorted((k, v) for k, v in items.items() if v != defaults[k])
+        object.__setattr__(self, "options", tuple(given))
+        object.__setattr__(self, "_choice", choice)
+
+    @property
+    def choice(self) -> EstimatorChoice:
+        """The estimator and its checked options (defaults filled in)."""
+        choice: EstimatorChoice = self.__dict__["_choice"]
+        return choice
+
+    def emitted(self) -> dict[str, Any]:
+        """The options as written (``to_dict``): those that differ from the defaults."""
+        return dict(self.options)
+
+    def with_name(self, name: str) -> EstimatorSpec:
+        """The table for estimator ``name`` (``--estimator NAME``): the options of this table
+        that ``name`` takes are kept, the others dropped (they were written for another
+        estimator)."""
+        from finroll.estimation.registry import options_class_of
+
+        known = options_class_of(name).names()
+        return EstimatorSpec(name, tuple((k, v) for k, v in self.options if k in known))
+
+
+def _checked_choice(name: str, options: dict[str, Any]) -> EstimatorChoice:
+    """The estimator's checked options, or a ScenarioError naming ``estimator.KEY``."""
+    from finroll.estimation.registry import estimator_choice
+
+    try:
+        return estimator_choice(name, options)
+    except UnknownNameError as exc:
+        where = "name" if exc.kind == "estimator" else exc.name
+        raise ScenarioError(f"estimator.{where}: {exc}") from None
+    except ParameterError as exc:
+        raise ScenarioError(f"estimator.{exc}") from None

@@ -27,7 +27,6 @@ from finroll.simulation.harness import SimResult, simulate
 from finroll.simulation.metrics import compute_metrics, metric_notes, timing_summary
 from finroll.simulation.outcome import FAILED, OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
-from finroll.tuned import with_scenario_weights
 
 if TYPE_CHECKING:
     from finroll.controllers.base import Controller, ControlProblem
@@ -349,8 +348,9 @@ def run_comparison(
         ``(problem, **options)`` (a class runs under its ``name``, see
         :func:`controller_label`); a controller given twice runs once.
     options : dict, optional
-        Options per controller label, passed to ``make_controller``; the scenario's
-        ``[controller] weights`` is added to an optimal controller's that set none.
+        Options per controller label, passed to ``make_controller``; an optimal controller
+        whose options set no ``weights`` takes the scenario's ``[controller] weights`` from
+        its problem (``problem.default_weights``).
     progress : callable, optional
         ``progress(controller, done_steps, total_steps)``.
     memory_limit_gb : float [GB]
@@ -378,8 +378,7 @@ def run_comparison(
     names = list(by_label)
     runs = len(names) + (REFERENCE not in names or bool(options.get(REFERENCE)))
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
-    weights = resolved.scenario.controller.weights
-    chosen = {n: with_scenario_weights(n, options.get(n, {}), weights) for n in names}
+    chosen = {n: dict(options.get(n, {})) for n in names}
     requests = [
         RunRequest(
             name,

@@ -143,16 +143,13 @@ def to_xarray(result: SimResult) -> Any:
 def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[dict[str, Any]]:
     """One tidy row per controller: who, where, how it ended, every metric and timing.
 
-    Columns: ``plant`` (default: the scenario's preset), ``scenario``, ``seed`` (the sea's;
-    None for a regular or no sea), ``controller``, ``outcome``, ``event_time_s``, the metrics
-    and timing figures (units in their names), ``error_message`` (why it stopped early).
+    Columns: ``plant`` (default: the scenario's preset), ``scenario``, ``seed`` (``[sea] seed``;
+    0 for a regular or no sea, which draw nothing), ``controller``, ``outcome``,
+    ``event_time_s``, the metrics and timing figures (units in their names),
+    ``error_message`` (why it stopped early).
     """
-    sc = comparison.scenario
-    who = {
-        "plant": plant or sc.plant.preset,
-        "scenario": sc.name,
-        "seed": getattr(sc.sea, "seed", None),
-    }
+    rs = comparison.resolved
+    who = {"plant": plant or rs.plant_preset, "scenario": rs.name, "seed": rs.sea_seed}
     return [
         {
             **who,
@@ -205,10 +202,10 @@ def result_html(result: SimResult) -> str:
 
 def comparison_html(comparison: Comparison) -> str:
     """The notebook view of a comparison: one row per controller against passive."""
-    sc = comparison.scenario
+    rs = comparison.resolved
     rows: list[list[Any]] = [
         [name, run.outcome, *(run.metrics.get(k, math.nan) for k, _ in _SHOWN)]
         for name, run in comparison.runs.items()
     ]
-    title = html.escape(f"Comparison on {sc.name} ({sc.duration:g} s, plant {sc.plant.preset})")
+    title = html.escape(f"Comparison on {rs.name} ({rs.duration:g} s, plant {rs.plant_preset})")
     return f"<b>{title}</b>{_table(['controller', 'outcome', *(t for _, t in _SHOWN)], rows)}"

@@ -34,7 +34,8 @@ import numpy as np
 
 from finroll.controllers.base import Controller, Limits, Status
 from finroll.errors import ScenarioError
-from finroll.estimation import Estimator, make_estimator
+from finroll.estimation.base import Estimator
+from finroll.estimation.registry import make_estimator
 from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.delay import CommandPath
@@ -139,9 +140,7 @@ def simulate(
     tau_grid = wave_grid(rs.sea, truth, Ts, n)
     t = sample_times(Ts, n)[::fine]
     step = TruthStep(model.truth_step(Ts, TRUTH_SUBSTEPS))
-    path = CommandPath(
-        rs.scenario.controller.command_delay, truth, Ts, step, float(rs.x0[2]) / truth.K_dc
-    )
+    path = CommandPath(rs.command_delay, truth, Ts, step, float(rs.x0[2]) / truth.K_dc)
     sensors = None if rs.sensors is None else Sensors(rs.sensors, n, Ts)
     observe = getattr(controller, "observe", None)
 
@@ -251,7 +250,7 @@ def simulate(
         Ts=Ts,
         transient=rs.transient,
         limits=Limits(truth.alpha_sat, truth.slew, truth.alpha_stall),
-        meta={"scenario": rs.scenario.to_dict()},
+        meta={"scenario": rs.to_dict()},
         outcome=outcome,
         event_time=event,
         truth=truth,

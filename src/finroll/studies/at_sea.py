@@ -266,7 +266,7 @@ def with_estimator(cfg: SweepConfig, estimator: str | None) -> SweepConfig:
     """``cfg`` with every run given ``estimator`` (its base scenario's ``[estimator] name``)."""
     if estimator is None:
         return cfg
-    return dataclasses.replace(cfg, base=cfg.base.replace(estimator_name=estimator))
+    return dataclasses.replace(cfg, base=cfg.base.with_estimator(estimator))
 
 
 def study_configs(

@@ -39,7 +39,7 @@ from finroll.simulation.harness import simulate
 from finroll.simulation.truth import TruthStep, truth_model, wave_grid
 from finroll.studies.bench import TargetCheck
 from finroll.studies.peers import DoMPC, PythonControlMPC, do_mpc_available
-from finroll.tuned import with_scenario_weights
+from finroll.tuned import has_weights
 
 __all__ = [
     "GROUPS",
@@ -122,7 +122,7 @@ def controller_factory(name: str) -> Factory:
     for pair in PAIRS:
         if pair.peer == name:
             return pair.factory
-    options = with_scenario_weights(name, {}, "paper")
+    options = {"weights": "paper"} if has_weights(name) else {}
     return lambda p: cast(ControllerBase, make_controller(name, p, **options))
 
 

@@ -123,7 +123,6 @@ def preflight(runs: list[Run], run_timeout: float | None = None) -> None:
     """
     from finroll.controllers.registry import make_controller
     from finroll.simulation.harness import check_sample_time
-    from finroll.tuned import with_scenario_weights
 
     first: dict[str, Run] = {}
     for run in runs:
@@ -137,9 +136,7 @@ def preflight(runs: list[Run], run_timeout: float | None = None) -> None:
                 limit.restart()
                 cls = resolve_controller(entry.controller)
                 problem = run.scenario.resolve().problem
-                weights = run.scenario.controller.weights
-                options = with_scenario_weights(cls, dict(entry.options), weights)
-                controller = make_controller(cls, problem, **options)
+                controller = make_controller(cls, problem, **dict(entry.options))
                 check_sample_time(controller, problem.Ts)
         except Exception as exc:  # a user's class may raise anything while it is built
             text = str(exc) if isinstance(exc, FinrollError) else f"{type(exc).__name__}: {exc}"

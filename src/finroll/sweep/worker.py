@@ -133,16 +133,12 @@ def _request(run: Run) -> RunRequest:
     """The runner's request of a sweep run: a registry name or ``module:Class``, options."""
     from finroll.controllers.registry import make_controller
     from finroll.simulation.comparison import REFERENCE, RunRequest
-    from finroll.tuned import with_scenario_weights
 
     entry = run.entry
 
     def build(problem: ControlProblem) -> Controller:
         cls = resolve_controller(entry.controller)
-        weights = run.scenario.controller.weights
-        return make_controller(
-            cls, problem, **with_scenario_weights(cls, dict(entry.options), weights)
-        )
+        return make_controller(cls, problem, **dict(entry.options))
 
     plain_passive = entry.controller == REFERENCE and not entry.options
     return RunRequest(entry.label, build, is_reference=plain_passive)
