@@ -1,25 +1,23 @@
-"""Closed loop: a controller at ``Ts`` with zero-order hold, the truth plant in between.
+"""Closed loop: the estimator and a controller at ``Ts`` with zero-order hold, on the truth loop.
 
 A run is built from a :class:`~finroll.scenario.ResolvedScenario` (a scenario, name or path
-is resolved once here): its truth plant, sea, initial state, noise and sampling. The
-controller must sample at the scenario's ``Ts`` (:func:`check_sample_time`). Between samples
-the truth plant ``RollModel(truth).truth_step(Ts)`` integrates with 20 RK4 substeps (finer than
-any controller model, which uses 8) and applies the actuator's magnitude and slew limits
-exactly. Its wave input is the wave moment at the 41 RK4 stage times inside the sample, taken
-from one vectorised evaluation of the sea on the whole fine grid per scenario (cached), so
-every controller sees the identical waves: the sea is a pure function of the scenario and its
-seed.
+is resolved once here). :func:`simulate` keeps what is the controller's side of a run: the
+estimator (:mod:`finroll.estimation`), the controller, their timing and their failures. The
+plant's side is the :class:`~finroll.simulation.loop.TruthLoop` (the truth model and stop
+rule, the waves, the command path, the sensors and the noise), which the Gymnasium
+environment drives too. The controller must sample at the scenario's ``Ts``
+(:func:`check_sample_time`).
 
 The harness times each ``step`` itself with ``time.perf_counter`` (authoritative for deadline
-misses) and keeps the controller's own timing too. A run ends early, keeping what was
-simulated, with an ``outcome`` (:mod:`finroll.simulation.outcome`) and the reason in ``error``:
-``failed`` when the controller raised (any exception, ``SystemExit`` included; only
-``KeyboardInterrupt`` stops the caller) or returned a non-finite command; ``capsized`` when the
-roll passed the truth plant's GZ vanishing angle; ``diverged`` when the state became
-non-finite or the truth integrator is unstable for the plant. Before anything is allocated,
-the run's memory is checked against a limit (:mod:`finroll.simulation.run_size`). The record of a
-run is
-a :class:`~finroll.simulation.result.SimResult`.
+misses and for ``command_delay = "measured"``) and keeps the controller's own timing too. A
+run ends early, keeping what was simulated, with an ``outcome``
+(:mod:`finroll.simulation.outcome`) and the reason in ``error``: ``failed`` when the
+estimator or the controller raised (any exception, ``SystemExit`` included; only
+``KeyboardInterrupt`` stops the caller) or the controller returned a non-finite command;
+``capsized`` when the roll passed the truth plant's GZ vanishing angle; ``diverged`` when the
+state became non-finite or the truth integrator is unstable for the plant. Before anything is
+allocated, the run's memory is checked against a limit (:mod:`finroll.simulation.run_size`).
+The record of a run is a :class:`~finroll.simulation.result.SimResult`.
 """
 
 from __future__ import annotations
@@ -32,18 +30,15 @@ from typing import Any
 
 import numpy as np
 
-from finroll.controllers.base import Controller, Limits, Status
+from finroll.controllers.base import Controller, Status
 from finroll.errors import ScenarioError
 from finroll.estimation.base import Estimator
 from finroll.estimation.registry import make_estimator
-from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
-from finroll.simulation.delay import CommandPath
-from finroll.simulation.outcome import FAILED, OK
+from finroll.simulation.loop import TruthLoop
+from finroll.simulation.outcome import OK
 from finroll.simulation.result import SimResult
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
-from finroll.simulation.sensors import Sensors
-from finroll.simulation.truth import TruthStep, sample_times, stop_rule, truth_model, wave_grid
 
 __all__ = ["SimResult", "check_sample_time", "check_wave_source", "simulate"]
 
@@ -133,61 +128,40 @@ def simulate(
     if estimator is None or isinstance(estimator, str):
         estimator = make_estimator(rs, estimator)
     check_wave_source(controller, estimator)
-    truth = rs.truth
-    model = truth_model(truth)
-    rule = stop_rule(truth, rs.Ts)
-    Ts, n, fine = rs.Ts, rs.n_steps, 2 * TRUTH_SUBSTEPS
-    tau_grid = wave_grid(rs.sea, truth, Ts, n)
-    t = sample_times(Ts, n)[::fine]
-    step = TruthStep(model.truth_step(Ts, TRUTH_SUBSTEPS))
-    path = CommandPath(rs.command_delay, truth, Ts, step, float(rs.x0[2]) / truth.K_dc)
-    sensors = None if rs.sensors is None else Sensors(rs.sensors, n, Ts)
+    loop = TruthLoop(rs)
+    n = loop.n
     observe = getattr(controller, "observe", None)
-
-    x = np.empty((n + 1, 3))
-    x[0] = rs.x0
-    x_meas, u = np.empty((n, 3)), np.empty(n)
-    rate, wall, cwall = np.empty(n), np.empty(n), np.empty(n)
-    ys, d_hat, ewall, delays = np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n)
+    x_est, d_hat = np.empty((n, 3)), np.empty(n)
+    wall, cwall, ewall = np.empty(n), np.empty(n), np.empty(n)
     solver, iters = np.full(n, np.nan), np.full(n, np.nan)
     status: list[str] = []
     info: list[dict[str, Any]] = []
-    noise = rs.measurement_noise()
-
-    name = _name(controller)
-    outcome, error, event = OK, None, None
-    done = 0
     stride = max(1, math.ceil(n / 100))
     perf = time.perf_counter
-    stop = rule.check(x[0], 0.0, 0)  # an initial roll past the capsize angle
-    if stop is not None:
-        (outcome, error), event = stop, 0.0
-    else:
+    if loop.outcome == OK:  # not past the capsize angle at the start
         try:
             estimator.reset(rs.x0.copy(), 0.0)
             controller.reset(rs.x0.copy(), 0.0)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # SystemExit too: it ends this run only
-            outcome, error, event = FAILED, _raised(exc, "in reset"), 0.0
-    for k in range(n if error is None else 0):
-        xm = x_meas[k]
-        np.add(x[k], noise[k], out=xm)  # the state of older scenarios' [noise]
-        tk = float(t[k])
-        y = ys[k]
-        y[:] = xm if sensors is None else sensors.measure(k, x[k])
+            loop.fail(_raised(exc, "in reset"), 0.0)
+    while not loop.done:
+        k, tk = loop.k, loop.time
+        y, x_seen = loop.measure()
         start = perf()
         try:
             if estimator.needs_truth:
-                est = estimator.update(y.copy(), path.acted, tk, truth=xm.copy())
+                est = estimator.update(y.copy(), loop.acted, tk, truth=x_seen.copy())
             else:
-                est = estimator.update(y.copy(), path.acted, tk)
+                est = estimator.update(y.copy(), loop.acted, tk)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:
-            outcome, error, event = FAILED, _raised(exc, f"in the estimator at t = {tk:g} s"), tk
+            loop.fail(_raised(exc, f"in the estimator at t = {tk:g} s"), tk)
             break
         ewall[k] = perf() - start
+        xm = x_est[k]
         xm[:], d_hat[k] = est.x, est.d
         start = perf()
         try:
@@ -202,63 +176,36 @@ def simulate(
         except KeyboardInterrupt:
             raise
         except BaseException as exc:
-            outcome, error, event = FAILED, _raised(exc, f"at step {k} (t = {tk:g} s)"), tk
+            loop.fail(_raised(exc, f"at step {k} (t = {tk:g} s)"), tk)
             break
         if not math.isfinite(uk):
-            error = f"non-finite command u = {res.u!r} at step {k} (t = {tk:g} s)"
-            outcome, event = FAILED, tk
+            loop.fail(f"non-finite command u = {res.u!r} at step {k} (t = {tk:g} s)", tk)
             break
-        u[k] = uk
         solver[k] = math.nan if solver_k is None else solver_k
         iters[k] = math.nan if iters_k is None else iters_k
-        tau_k = tau_grid[fine * k : fine * (k + 1) + 1]
-        rate[k], delays[k] = path.advance(x[k], uk, ewall[k] + wall[k], tau_k, x[k + 1])
-        stop = rule.check(x[k + 1], float(t[k + 1]), k)
-        if stop is not None:
-            (outcome, error), event = stop, float(t[k + 1])
-            if not np.isfinite(x[k + 1]).all():
-                break  # keep only finite samples
+        loop.advance(uk, ewall[k] + wall[k])
+        if loop.k == k:  # the truth state became non-finite: the step is not kept
+            break
         status.append(st)
         info.append(info_k)
-        done = k + 1
-        if stop is not None:
+        if loop.outcome != OK:
             break
-        if progress is not None and (done % stride == 0 or done == n):
-            progress(done, n)
-    if progress is not None and done < n:
-        progress(done, n)
-
-    xs = x[: done + 1].copy()
-    return SimResult(
-        scenario=rs.name,
-        controller=name,
-        t=t[: done + 1].copy(),
-        x=xs,
-        x_measured=x_meas[:done].copy(),
-        u=u[:done].copy(),
-        alpha_e=model.alpha_e_of(xs),
-        tau_d=tau_grid[::fine][: done + 1].copy(),
-        fin_moment=model.fin_moment_of(xs),
-        fin_rate_max=rate[:done].copy(),
-        wall_time=wall[:done].copy(),
-        controller_wall_time=cwall[:done].copy(),
-        solver_time=solver[:done].copy(),
-        iterations=iters[:done].copy(),
+        if progress is not None and (loop.k % stride == 0 or loop.k == n):
+            progress(loop.k, n)
+    if progress is not None and loop.k < n:
+        progress(loop.k, n)
+    return loop.record(
+        _name(controller),
+        x_measured=x_est,
+        wall_time=wall,
+        controller_wall_time=cwall,
+        solver_time=solver,
+        iterations=iters,
         status=np.array(status, dtype=str),
         info=info,
-        error=error,
-        Ts=Ts,
-        transient=rs.transient,
-        limits=Limits(truth.alpha_sat, truth.slew, truth.alpha_stall),
-        meta={"scenario": rs.to_dict()},
-        outcome=outcome,
-        event_time=event,
-        truth=truth,
         estimator=str(estimator.name),
-        y=ys[:done].copy(),
-        d_estimated=d_hat[:done].copy(),
-        estimator_wall_time=ewall[:done].copy(),
-        command_delay=delays[:done].copy(),
+        d_estimated=d_hat,
+        estimator_wall_time=ewall,
     )
 
 

@@ -62,8 +62,9 @@ class SimResult:
     x_measured : ndarray, shape (n, 3)
         What the controller was given: the estimator's state (for ``ideal`` the true state,
         plus the ``[noise]`` of older scenarios).
-    u : ndarray, shape (n,) [rad]
-        Commands alpha_c, held over each sample.
+    u : ndarray, shape (n,) or (n, m) [rad]
+        Commands, held over each sample: the fin command alpha_c for a plant with the fin as
+        its only input, else one column per entry of ``inputs`` (:meth:`command`).
     alpha_e : ndarray, shape (n+1,) [rad]
         Effective angle of attack of the truth model at the samples.
     tau_d : ndarray, shape (n+1,) [N m]
@@ -112,6 +113,8 @@ class SimResult:
     command_delay : ndarray, shape (n,) [s]
         When each command reached the fin after its sample instant
         (``[controller] command_delay``); a value ``>= Ts`` is a deadline miss.
+    inputs : tuple of str
+        Names of the command vector's entries (``("fin",)``: ``u`` is the fin command).
     """
 
     scenario: str
@@ -143,8 +146,10 @@ class SimResult:
     d_estimated: np.ndarray = field(default_factory=lambda: np.zeros(0))
     estimator_wall_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     command_delay: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    inputs: tuple[str, ...] = ("fin",)
 
     def __post_init__(self) -> None:
+        self.inputs = tuple(self.inputs)
         if self.outcome == OK and self.error is not None:
             self.outcome = FAILED
         if self.outcome not in OUTCOMES:
@@ -156,6 +161,12 @@ class SimResult:
     def n_steps(self) -> int:
         """Number of controller steps simulated."""
         return int(self.u.shape[0])
+
+    def command(self, name: str) -> np.ndarray:
+        """The commands of input ``name`` (one of :attr:`inputs`), shape (n,) [rad]."""
+        if name not in self.inputs:
+            raise KeyError(f"no input {name!r}: the run's inputs are {', '.join(self.inputs)}")
+        return self.u if self.u.ndim == 1 else self.u[:, self.inputs.index(name)]
 
     @property
     def ok(self) -> bool:
