@@ -51,6 +51,15 @@ class ResolvedScenario:
         The waves, built for the truth's speed; None in calm water.
     x0 : ndarray, shape (3,)
         True initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad] (read-only).
+    name, description : str
+        The scenario's name and one-line description.
+    Ts, duration, transient : float
+        Sample time [s] (the one every controller of a run must use), run length [s] and the
+        start [s] of the "after transient" window of the metrics.
+    plant_preset : str
+        The preset name of the controller's model (``[plant] preset``).
+    sea_seed : int
+        The ``[sea] seed`` (the synthesis seed of an irregular sea; 0 otherwise).
     sensors : SensorSpec or None
         The measurement model of ``[sensors]``; None: the true state plus the ``[noise]``.
     estimator : EstimatorChoice
@@ -75,6 +84,13 @@ class ResolvedScenario:
     x0: np.ndarray
     sensors: SensorSpec | None
     estimator: EstimatorChoice
+    name: str
+    Ts: float
+    duration: float
+    transient: float
+    description: str = ""
+    plant_preset: str = ""
+    sea_seed: int = 0
     command_delay: str = "none"
     preview_granted: bool = False
     default_weights: str | None = None
@@ -85,44 +101,9 @@ class ResolvedScenario:
         self.x0.flags.writeable = False
 
     @property
-    def name(self) -> str:
-        """The scenario's name."""
-        return self.scenario.name
-
-    @property
-    def description(self) -> str:
-        """The scenario's one-line description."""
-        return self.scenario.description
-
-    @property
-    def Ts(self) -> float:
-        """Sample time [s] of the scenario, the one every controller of a run must use."""
-        return self.scenario.Ts
-
-    @property
-    def duration(self) -> float:
-        """Run length [s]."""
-        return self.scenario.duration
-
-    @property
     def n_steps(self) -> int:
         """Number of controller samples, ``duration / Ts``."""
-        return self.scenario.n_steps
-
-    @property
-    def transient(self) -> float:
-        """Start [s] of the "after transient" window of the metrics."""
-        return self.scenario.transient
-
-    @property
-    def plant_preset(self) -> str:
-        """The preset name of the controller's model (``[plant] preset``)."""
-        return self.scenario.plant.preset
-
-    @property
-    def sea_seed(self) -> int:
-        """The ``[sea] seed`` (the synthesis seed of an irregular sea; 0 otherwise)."""
-        return self.scenario.sea.seed
+        return round(self.duration / self.Ts)
 
     @property
     def measurement_std(self) -> tuple[float, float, float]:
