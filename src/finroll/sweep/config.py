@@ -188,18 +188,18 @@ def _sea_axes(axes: Mapping[str, Any], base: Scenario) -> tuple[Any, Any, Any]:
     if codes is not None and hs is not None:
         raise ScenarioError("axes.Hs_m: cannot be combined with axes.sea_states (a code sets Hs)")
     for key in ("sea_states", "Hs_m", "Tp_s", "seeds"):
-        if key in axes and base.sea.type != "spectrum":
+        if key in axes and not base.sea.irregular:
             raise ScenarioError(
                 f"axes.{key}: needs a base scenario with sea.type = 'spectrum' "
                 f"(campaign.base has {base.sea.type!r})"
             )
     if codes is None and hs is None:
-        if base.sea.type == "spectrum" and base.sea.Hs is None:  # the base names a sea state
+        if base.sea.irregular and base.sea.Hs is None:  # the base names a sea state
             codes = (base.sea.sea_state,)
         else:
-            hs = (base.sea.Hs,) if base.sea.type == "spectrum" else (None,)
+            hs = (base.sea.Hs,) if base.sea.irregular else (None,)
     if tp is None:
-        keep = codes is not None or base.sea.type != "spectrum"
+        keep = codes is not None or not base.sea.irregular
         tp = (None,) if keep else (base.sea.peak_period,)
     for key in ("Hs_m", "Tp_s"):
         for i, v in enumerate(axes.get(key, ())):
@@ -290,7 +290,7 @@ def sweep_config_from_dict(
     axes = check.table(raw.get("axes", {}), "axes", _AXES)
     codes, hs, tp = _sea_axes(axes, base)
     headings = check.axis(axes, "headings_deg", lambda v, p: check.number(v, p, -360.0, 360.0))
-    if headings is not None and base.sea.type == "none":
+    if headings is not None and base.sea.calm:
         raise ScenarioError("axes.headings_deg: the base scenario has no waves (sea.type = 'none')")
     for i, v in enumerate(headings or ()):
         _scenario_check(base, f"axes.headings_deg[{i}]", heading=from_deg(v))

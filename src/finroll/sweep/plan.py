@@ -126,7 +126,7 @@ def truth_samples(spec: UncertaintySpec, centre: dict[str, float]) -> list[dict[
 
 
 def _sea_changes(cfg: SweepConfig, code: int | None, hs: float | None, tp: float | None) -> dict:
-    if cfg.base.sea.type != "spectrum":
+    if not cfg.base.sea.irregular:
         return {}
     if code is not None:
         return {"sea_state": code, "Hs": None, "Tp": tp}
@@ -171,12 +171,12 @@ def plan_runs(cfg: SweepConfig) -> list[Run]:
     axes = product(seas, cfg.Tp_s, cfg.headings_deg, cfg.speeds_kn, cfg.seeds, enumerate(truths))
     for (code, hs), tp, heading, speed, seed, (u, truth) in axes:
         changes = _sea_changes(cfg, code, hs, tp)
-        if base.sea.type == "spectrum":
+        if base.sea.irregular:
             changes["seed"] = seed
-        if base.sea.type != "none":
+        if not base.sea.calm:
             changes["heading"] = from_deg(heading)
         sc = base.replace(speed=kn_to_ms(speed), **changes, **truth)
-        if sc.sea.type == "spectrum":
+        if sc.sea.irregular:
             hs, tp = sc.sea.significant_height, sc.sea.peak_period
         scenario_dict = sc.to_dict()
         for drop in ("name", "description"):

@@ -243,7 +243,7 @@ def run_tune(
     recover_folder(out)  # a report swap a kill interrupted: the campaigns back where they belong
     check_folder(out, keep=CAMPAIGNS)  # the report could replace it: refused before any run
     base = _base(spec)
-    irregular = base.sea.type == "spectrum"
+    irregular = base.sea.irregular
     if not irregular and (spec.seeds or spec.held_out_seeds):
         raise FinrollError(
             f"--seeds: scenario {spec.scenario!r} has a {base.sea.type!r} sea, not a spectrum: "
