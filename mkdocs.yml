@@ -68,9 +68,9 @@ plugins:
               - griffe_sphinx  # the `#:` comments of module constants as their docstrings
               - tools/docs_roles.py:SphinxRoles:
                   documented: [finroll.plant, finroll.controllers, finroll.scenario,
-                    finroll.simulation, finroll.sweep, finroll.studies, finroll.report,
-                    finroll.gym, finroll.errors, finroll.validate, finroll.units, finroll.io,
-                    finroll.folders, finroll.paper]
+                    finroll.estimation, finroll.simulation, finroll.sweep, finroll.studies,
+                    finroll.report, finroll.gym, finroll.errors, finroll.validate,
+                    finroll.fields, finroll.units, finroll.io, finroll.folders, finroll.paper]
             docstring_style: numpy
             show_submodules: true
             show_source: false
