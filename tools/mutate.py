@@ -54,7 +54,11 @@ RESULTS = ROOT / ".mutation"
 MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
     "lift": ("finroll.plant.lift", ("tests/plant/test_lift.py",)),
     "actuator": ("finroll.plant.actuator", ("tests/plant/test_actuator.py",)),
-    "waves": ("finroll.plant.waves", ("tests/plant/test_waves.py",)),
+    "waves": (
+        "finroll.plant.waves",
+        ("tests/plant/test_waves.py", "tests/plant/test_sea_protocol.py"),
+    ),
+    "spectra": ("finroll.plant.spectra", ("tests/plant/test_waves.py",)),
     "derivations": (
         "finroll.plant.derivations",
         ("tests/plant/test_derivations.py", "tests/plant/test_params.py"),
