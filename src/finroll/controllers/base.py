@@ -17,8 +17,12 @@ Writing a new controller
    :func:`~finroll.controllers.options.options_class`, one field per option made with the
    helpers of :mod:`finroll.controllers.options` (default, doc, unit, range; the values are
    checked by :mod:`finroll.validate`). Set it as the class attribute ``Options``. A
-   controller with a quadratic cost takes ``weights`` and ``rho``
-   (:func:`~finroll.controllers.weights.weights_option`, :func:`~.weights.resolve_weights`).
+   controller with a quadratic cost inherits ``weights`` and ``rho`` from
+   :class:`~finroll.controllers.weights.WeightOptions` and resolves them with
+   :func:`~.weights.resolve_weights` (which takes the scenario's set from
+   ``problem.default_weights`` when ``weights`` is not given); one that can use the coming
+   wave inherits ``preview`` and ``wave_estimate`` from
+   :class:`~finroll.controllers.options.WaveSourceOptions`.
 3. Keep the constructor ``Cls(problem, **options)``: parse with
    ``self.options = self.Options.parse(self.name, options)`` (unknown names raise
    ``UnknownNameError`` with a "did you mean"), call ``super().__init__(problem)``, check what
