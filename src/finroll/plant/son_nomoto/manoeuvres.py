@@ -2,8 +2,8 @@
 
 Both run the truth step of :class:`.model.SonNomotoModel` (the rudder's limits applied
 exactly) from straight running at a shaft speed, with the command held over samples of
-``Ts`` = 0.05 s (the zig-zag reverses the rudder at the first sample past the switching
-heading: at most 0.05 s late).
+``Ts`` = 0.05 s; the zig-zag reverses the rudder inside the sample where the heading passes
+the switching heading (at the time interpolated linearly between the samples).
 
 Turning circle (rudder ``delta`` from t = 0, the shaft command held): *advance* and
 *transfer* are the distance along and across the approach course travelled when the heading
@@ -44,12 +44,14 @@ MANOEUVRE_TS, MANOEUVRE_SUBSTEPS = 0.05, 2
 
 @dataclass(frozen=True)
 class Track:
-    """A simulated manoeuvre: times [s], states (rows, the model's order), rudder command [rad]."""
+    """A simulated manoeuvre: times [s], states (rows, the model's order), rudder command
+    [rad] at the end of each sample, the times of the rudder reversals [s]."""
 
     t: np.ndarray
     x: np.ndarray
     delta_c: np.ndarray
     names: tuple[str, ...]
+    switch_times: tuple[float, ...] = ()
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.x[:, self.names.index(name)]
@@ -64,37 +66,49 @@ def simulate(
     model: SonNomotoModel,
     x0: np.ndarray,
     u0: np.ndarray,
-    rudder: Callable[[float, np.ndarray, float], float],
     duration: float,
-    stop: Callable[[np.ndarray], bool] | None = None,
+    stop: Callable[[np.ndarray, int], bool] | None = None,
+    reverse: Callable[[np.ndarray, float], float] | None = None,
 ) -> Track:
-    """Run the truth step with ``delta_c = rudder(t, x, previous delta_c)``, other inputs held.
+    """Run the truth step from ``x0`` with the commands ``u0`` held.
 
-    Stops at ``duration`` [s], when ``stop(x)`` is true, or with an error if the state stops
-    being finite.
+    ``reverse(x, delta_c)``, when given, reverses the rudder command where it changes sign
+    from negative to non-negative: at the time inside the sample where it crosses zero
+    (linear between the samples), the sample then integrated in two parts. Stops at
+    ``duration`` [s], when ``stop(x, reversals so far)`` is true, or with an error if the
+    state stops being finite.
     """
     step = model.truth_step(MANOEUVRE_TS, MANOEUVRE_SUBSTEPS)
     tau = np.zeros((3, 2 * MANOEUVRE_SUBSTEPS + 1))
     n = math.ceil(duration / MANOEUVRE_TS)
     xs, cmds = np.empty((n + 1, model.nx)), np.empty(n + 1)
-    x, u, cmd = np.array(x0, dtype=float), np.array(u0, dtype=float), float(u0[0])
-    xs[0], k = x, 0
+    x, u = np.array(x0, dtype=float), np.array(u0, dtype=float)
+    xs[0], cmds[0], k = x, u[0], 0
+    switches: list[float] = []
     for k in range(n):
-        cmd = rudder(k * MANOEUVRE_TS, x, cmd)
-        cmds[k] = cmd
-        u[0] = cmd
-        x = np.asarray(step(x, u, tau)[0]).ravel()
+        x_next = np.asarray(step(x, u, tau)[0]).ravel()
+        if reverse is not None and (g1 := reverse(x_next, u[0])) >= 0.0:
+            g0 = reverse(x, u[0])
+            part = MANOEUVRE_TS * min(max(g0 / (g0 - g1), 1e-6), 1.0 - 1e-6)
+            x_mid = _partial_step(model, part, x, u)
+            u[0] = -u[0]
+            x_next = _partial_step(model, MANOEUVRE_TS - part, x_mid, u)
+            switches.append(k * MANOEUVRE_TS + part)
+        x = x_next
         if not np.all(np.isfinite(x)):
-            t_bad = k * MANOEUVRE_TS
+            t_bad = (k + 1) * MANOEUVRE_TS
             raise FinrollError(f"manoeuvre: the state stopped being finite at t = {t_bad:g} s")
-        xs[k + 1] = x
-        if stop is not None and stop(x):
+        xs[k + 1], cmds[k + 1] = x, u[0]
+        if stop is not None and stop(x, len(switches)):
             break
-    else:
-        k = n - 1
-    cmds[k + 1] = cmd
     t = np.arange(k + 2) * MANOEUVRE_TS
-    return Track(t=t, x=xs[: k + 2], delta_c=cmds[: k + 2], names=model.state_names)
+    return Track(t, xs[: k + 2], cmds[: k + 2], model.state_names, tuple(switches))
+
+
+def _partial_step(model: SonNomotoModel, dt: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """One truth step of ``dt`` seconds (one RK4 step, ``dt`` <= the manoeuvre sample)."""
+    tau = np.zeros((3, 3))
+    return np.asarray(model.truth_step(dt, 1)(x, u, tau)[0]).ravel()
 
 
 def _at_heading(track: Track, target: float, quantity: np.ndarray) -> float | None:
@@ -193,14 +207,8 @@ def turning_circle(
     model = SonNomotoModel(params)
     x0, u0 = straight_running(params, rpm)
     end = 3.0 * math.pi
-    track = simulate(
-        model,
-        x0,
-        u0,
-        lambda t, x, prev: delta,
-        max_time,
-        stop=lambda x: abs(x[5]) >= end,
-    )
+    u0[0] = delta
+    track = simulate(model, x0, u0, max_time, stop=lambda x, _: abs(x[5]) >= end)
     done = abs(track["psi"][-1]) >= end
     phi, r = track["phi"], track["r"]
     sign = math.copysign(1.0, delta)
@@ -285,20 +293,16 @@ def zigzag(
     model = SonNomotoModel(params)
     x0, u0 = straight_running(params, rpm)
     u0[0] = delta
-    switches: list[float] = []
     psi_i = model.index("psi")
-
-    def rudder(t: float, x: np.ndarray, prev: float) -> float:
-        psi = x[psi_i]
-        if (prev > 0 and psi >= switch) or (prev < 0 and psi <= -switch):
-            switches.append(t)
-            return -prev
-        return prev
-
     track = simulate(
-        model, x0, u0, rudder, max_time, stop=lambda x: len(switches) > reversals
-    )  # fmt: skip
-    psi, t = track["psi"], track.t
+        model,
+        x0,
+        u0,
+        max_time,
+        stop=lambda x, done: done > reversals,
+        reverse=lambda x, cmd: math.copysign(1.0, cmd) * x[psi_i] - switch,
+    )
+    psi, t, switches = track["psi"], track.t, track.switch_times
 
     def overshoot(k: int) -> float | None:
         if len(switches) <= k:
