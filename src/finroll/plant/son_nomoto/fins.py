@@ -31,8 +31,9 @@ __all__ = ["REFERENCE_PRESET", "fin_heel", "reference_heel", "sized_fin_area"]
 REFERENCE_PRESET = "paper-consistent-fins8"
 
 
-def fin_heel(moment_scale: float, lift_slope: float, alpha_stall: float, alpha_sat: float,
-             restoring: float) -> float:  # fmt: skip
+def fin_heel(
+    moment_scale: float, lift_slope: float, alpha_stall: float, alpha_sat: float, restoring: float
+) -> float:
     """Static heel [rad] the fin pair holds at full stroke: ``M_fin(alpha_sat) / (Delta GM)``.
 
     Parameters
@@ -49,8 +50,9 @@ def fin_heel(moment_scale: float, lift_slope: float, alpha_stall: float, alpha_s
 def reference_heel(reference: ShipParams | None = None) -> float:
     """The authority [rad] of the reference ship (``paper-consistent-fins8`` by default)."""
     ref = preset(REFERENCE_PRESET) if reference is None else reference
-    return fin_heel(ref.fin_moment_scale, ref.lift_slope, ref.alpha_stall, ref.alpha_sat,
-                    ref.Delta * ref.c1)  # fmt: skip
+    return fin_heel(
+        ref.fin_moment_scale, ref.lift_slope, ref.alpha_stall, ref.alpha_sat, ref.Delta * ref.c1
+    )
 
 
 def sized_fin_area(ship: SonNomotoParams, rpm: float = 70.0, heel: float | None = None) -> float:
@@ -67,6 +69,11 @@ def sized_fin_area(ship: SonNomotoParams, rpm: float = 70.0, heel: float | None 
     """
     target = reference_heel() if heel is None else validate.real("heel", heel, POSITIVE, "rad")
     speed = straight_running_speed(ship.data, rpm)
-    per_area = fin_heel(ship.data.rho * speed**2 * ship.fin_lever, ship.lift_slope,
-                        ship.alpha_stall, ship.fin_alpha_sat, ship.Delta * ship.GM)  # fmt: skip
+    per_area = fin_heel(
+        ship.data.rho * speed**2 * ship.fin_lever,
+        ship.lift_slope,
+        ship.alpha_stall,
+        ship.fin_alpha_sat,
+        ship.Delta * ship.GM,
+    )
     return target / per_area

@@ -286,10 +286,12 @@ def zigzag(
     delta, rpm = _check(params, rudder_deg, rpm)
     switch = from_deg(
         validate.real(
-            "switch_deg", rudder_deg if switch_deg is None else switch_deg, Interval(0.0, 90.0,
-            lo_open=True), "deg",
+            "switch_deg",
+            rudder_deg if switch_deg is None else switch_deg,
+            Interval(0.0, 90.0, lo_open=True),
+            "deg",
         )
-    )  # fmt: skip
+    )
     model = SonNomotoModel(params)
     x0, u0 = straight_running(params, rpm)
     u0[0] = delta
