@@ -36,7 +36,8 @@ At ``xi -> 0`` (beam seas, or a short ship) ``K_w`` is the 1-DOF model's moment 
 second-order filter ``K'' + 2 zeta w0 K' + w0^2 K = K_w w(t)`` of white noise, acting on the
 prime roll moment only. The example integrates it with Euler steps of ``h`` = 0.05 s and a
 unit normal sample per step, a white noise of intensity ``h``; finroll keeps that intensity
-(so the variance, ``K_w^2 h / (4 zeta w0^3)``, does not depend on the simulation step) and
+and the continuous filter (the variance ``K_w^2 h / (4 zeta w0^3)`` then does not depend on a
+step; the example's own Euler recursion, less damped per step, has 1.33 times it) and
 synthesises the stationary process as a seeded sum of cosines with the filter's one-sided
 spectrum ``(h / pi) K_w^2 / ((w0^2 - w^2)^2 + (2 zeta w0 w)^2)``. The prime moment is given
 dimension at the nominal speed, ``K = K' rho L^3 U^2 / 2``.
