@@ -19,7 +19,6 @@ from typing import Any
 
 from finroll import __version__
 from finroll.cli.checks import (
-    LazyChoices,
     OneLineParser,
     check_output_dir,
     check_output_file,
@@ -31,6 +30,8 @@ from finroll.cli.checks import (
     weights_option,
 )
 from finroll.cli.estimators import add_estimators_command
+from finroll.cli.linearize import add_linearize_command
+from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.progress import step_reporter
@@ -66,18 +67,6 @@ def cmd_consistency(args: argparse.Namespace) -> int:
         _write_json([f.__dict__ for f in findings], args.json)
     else:
         print(format_report(findings))
-    return 0
-
-
-def cmd_linearize(args: argparse.Namespace) -> int:
-    """Linearise a preset at the origin and write A, B, E, C, D, poles, wn and zeta as JSON."""
-    from finroll.plant.linearize import linearize
-    from finroll.plant.params import preset
-
-    params = preset(args.preset)
-    check_output_file(args.json or "-", "--json")
-    lin = linearize(params, Ts=args.Ts if args.discrete else None)
-    _write_json(lin.to_dict(), args.json or "-")
     return 0
 
 
@@ -273,17 +262,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the findings as JSON ('-': stdout)")
     p.set_defaults(func=cmd_consistency)
 
-    p = sub.add_parser("linearize", help="linearised model of a preset as JSON")
-    p.add_argument(
-        "--preset",
-        default="paper-consistent",
-        choices=LazyChoices("finroll.plant.params", "PRESETS"),
-        help="plant preset",
-    )
-    p.add_argument("--discrete", action="store_true", help="Jacobians of the sampled map")
-    p.add_argument("--Ts", type=float, default=0.5, help="sample time [s] for --discrete")
-    p.add_argument("--json", metavar="FILE", help="output file ('-' or omitted: stdout)")
-    p.set_defaults(func=cmd_linearize)
+    add_linearize_command(sub)
+    add_manoeuvre_command(sub)
 
     p = sub.add_parser("controllers", help="list the controllers, or one's options")
     p.add_argument("name", nargs="?", help="a registered controller: list its options")
