@@ -78,3 +78,17 @@ def test_manoeuvre_usage_errors_are_one_line(argv, words, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and all(w in err[0] for w in words)
     assert "Traceback" not in err[0] and "internal error" not in err[0]
+
+
+def test_the_check_tool_prints_the_published_comparison(tmp_path, capsys):
+    from finroll.studies.son_nomoto_check import main as check
+
+    assert check(["--json", str(tmp_path / "c.json")]) == 0
+    text = capsys.readouterr().out
+    assert "7.3296 m/s" in text and "| b' | v | delta | -0.002578 |" in text
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["model_at_rpm"]["rhp_zero_rad_s"] == pytest.approx(0.2026, abs=1e-4)
+    assert data["published_at_7_m_s"]["rhp_zero_rad_s"] == pytest.approx(0.1855, abs=1e-4)
+    assert data["fins"]["authority_heel_deg"] == pytest.approx(0.824, abs=1e-3)
+    beam = [w for w in data["wave_rms"] if w["heading_deg"] == 90.0]
+    assert all(w["rms_N_N_m"] < 1e-6 * w["rms_K_N_m"] for w in beam)  # no yaw in beam seas
