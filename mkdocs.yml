@@ -28,6 +28,7 @@ nav:
   - Physics: physics.md
   - The paper: paper.md
   - Seakeeping: seakeeping.md
+  - The container ship (4-DOF): son-nomoto.md
   - Write a controller: writing-a-controller.md
   - Tutorial: tutorial.ipynb
   - Mutation testing: mutation-testing.md

@@ -114,7 +114,7 @@ EXPLAINED = {
     ("N", 0, 0): (-0.0120, "rudder's share of sway damping: 2.91e-4 here, 4.35e-4 printed"),
     ("N", 1, 0): (-0.0347, "rudder's share of yaw moment per sway: -1.44e-4 here, -1.1e-5"),
     ("N", 1, 1): (0.0188, "rudder's share of yaw damping: 2.56e-4 here, 2.10e-4 printed"),
-    ("N", 2, 1): (0.0486, "rudder's roll moment per yaw rate: 1.71e-5 here, 1.37e-5"),
+    ("N", 2, 1): (0.0486, "rudder's roll moment per yaw rate: 1.70e-5 here, 1.36e-5"),
     ("G", 0, 2): (-0.1051, "printed Y_phi' 6.3e-5, the linear model's 7.04e-5"),
     ("G", 1, 2): (-0.0300, "printed N_phi' 1.424e-4, the linear model's 1.468e-4"),
     ("b", 0, 0): (0.1575, "rudder inflow u_R' 0.903 at self-propulsion, the printed b' 0.839"),

@@ -14,6 +14,7 @@ and with ``--lipschitz`` the remainder bound.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Sequence
@@ -26,13 +27,16 @@ __all__ = ["son_nomoto_check"]
 _ROWS = ("v", "r", "p")
 
 
-def _prime_table(pd: Any) -> list[dict[str, Any]]:
+def _prime_table(pd: Any, hull: Any) -> list[dict[str, Any]]:
+    """Entries of ``M', N', G', b'``; ``rudder_*`` is each one's part from the rudder (less
+    the same model without a rudder), in the model and in the print."""
     from finroll.plant.son_nomoto.data import PUBLISHED_LINEAR as P
 
     rows = []
-    pairs = [("M", pd.M, P.M), ("N", pd.N, P.N)]
-    pairs += [("G", pd.G[:, None], P.G[:, [2]]), ("b", pd.b[:, None], P.b[:, None])]
-    for name, ours, printed in pairs:
+    pairs = [("M", pd.M, P.M, hull.M), ("N", pd.N, P.N, hull.N)]
+    pairs += [("G", pd.G[:, None], P.G[:, [2]], hull.G[:, None])]
+    pairs += [("b", pd.b[:, None], P.b[:, None], hull.b[:, None])]
+    for name, ours, printed, bare in pairs:
         for (i, j), value in np.ndenumerate(printed):
             col = "phi" if name == "G" else ("delta" if name == "b" else _ROWS[j])
             rel = None if value == 0 else float(ours[i, j] / value - 1.0)
@@ -44,6 +48,8 @@ def _prime_table(pd: Any) -> list[dict[str, Any]]:
                     "published": float(value),
                     "model": float(ours[i, j]),
                     "relative_difference": rel,
+                    "rudder_model": float(ours[i, j] - bare[i, j]),
+                    "rudder_published": float(value - bare[i, j]),
                 }
             )
     return rows
@@ -99,14 +105,27 @@ def son_nomoto_check(rpm: float = 70.0, lipschitz: bool = False) -> dict[str, An
     pd = prime_derivatives(ship, rpm0)
     out: dict[str, Any] = {"rpm": rpm, "speed_m_s": straight_running_speed(SON_NOMOTO, rpm)}
     out["rpm_for_published_speed"] = rpm0
-    out["prime"] = _prime_table(pd)
+    no_rudder = ship.replace(data=dataclasses.replace(SON_NOMOTO, rudder_area=0.0))
+    out["prime"] = _prime_table(pd, prime_derivatives(no_rudder, rpm0))
     out["rudder_inflow"] = pd.rudder_inflow
+    d = SON_NOMOTO
+    out["advance_ratio"] = (1.0 - d.w_p) * U0 / (rpm0 / 60.0 * d.propeller_diameter)
+    b_pub = PUBLISHED_LINEAR.b
+    out["printed_rudder_inflow"] = pd.rudder_inflow * math.sqrt(b_pub[0] / pd.b[0])
+    out["rudder_levers"] = {
+        "model": [-pd.b[1] / pd.b[0], -pd.b[2] / pd.b[0]],
+        "published": [-b_pub[1] / b_pub[0], -b_pub[2] / b_pub[0]],
+    }
+    swapped = dataclasses.replace(PUBLISHED_LINEAR, b=pd.b)
     lin0 = linearize_ship(ship, rpm=rpm0)
     lateral = [lin0.state_names.index(k) for k in ("v", "r", "p", "phi")]
     col = lin0.state_names.index("delta")
     out["published_at_7_m_s"] = _mode_and_zero(*PUBLISHED_LINEAR.state_matrices(U0))
     out["model_at_7_m_s"] = _mode_and_zero(lin0.A[np.ix_(lateral, lateral)], lin0.A[lateral, col])
+    out["published_with_model_b_at_7_m_s"] = _mode_and_zero(*swapped.state_matrices(U0))
     lin = linearize_ship(ship, rpm=rpm)
+    q = 0.5 * d.rho * d.L**3 * out["speed_m_s"] ** 2
+    out["rudder_yaw_moment_10_deg_N_m"] = float(pd.b[1] * q * math.radians(10.0))
     A1, b1 = PUBLISHED_LINEAR.state_matrices(out["speed_m_s"])
     out["published_at_rpm"] = _mode_and_zero(A1, b1)
     out["model_at_rpm"] = _mode_and_zero(lin.A[np.ix_(lateral, lateral)], lin.A[lateral, col])
@@ -131,13 +150,18 @@ def son_nomoto_check(rpm: float = 70.0, lipschitz: bool = False) -> dict[str, An
 
 def format_check(out: dict[str, Any]) -> str:
     """The comparison as Markdown."""
+    lev = out["rudder_levers"]
     lines = [
         f"straight running at {out['rpm']:g} rpm: {out['speed_m_s']:.4f} m/s; the "
-        f"published 7 m/s needs {out['rpm_for_published_speed']:.2f} rpm; rudder inflow "
-        f"u_R' = {out['rudder_inflow']:.4f}",
+        f"published 7 m/s needs {out['rpm_for_published_speed']:.2f} rpm; advance ratio "
+        f"{out['advance_ratio']:.4f}; rudder inflow u_R' {out['rudder_inflow']:.4f} (the "
+        f"print's b' corresponds to {out['printed_rudder_inflow']:.4f}); the rudder's yaw "
+        f"and roll levers over its sway force {lev['model'][0]:.4f}, {lev['model'][1]:.4f} "
+        f"(print {lev['published'][0]:.4f}, {lev['published'][1]:.4f}); rudder yaw moment at "
+        f"10 deg {out['rudder_yaw_moment_10_deg_N_m']:.3g} N m",
         "",
-        "| matrix | row | column | published | model | difference |",
-        "|---|---|---|---|---|---|",
+        "| matrix | row | column | published | model | difference | rudder part: model, print |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in out["prime"]:
         rel = (
@@ -145,14 +169,15 @@ def format_check(out: dict[str, Any]) -> str:
         )
         lines.append(
             f"| {r['matrix']}' | {r['row']} | {r['column']} | {r['published']:.6g} "
-            f"| {r['model']:.6g} | {rel} |"
+            f"| {r['model']:.6g} | {rel} | {r['rudder_model']:.3g}, {r['rudder_published']:.3g} |"
         )
     lines += [
         "",
         "| model | roll frequency rad/s | damping | RHP zero rad/s |",
         "|---|---|---|---|",
     ]
-    for key in ("published_at_7_m_s", "model_at_7_m_s", "published_at_rpm", "model_at_rpm"):
+    keys = ("published_at_7_m_s", "model_at_7_m_s", "published_with_model_b_at_7_m_s")
+    for key in (*keys, "published_at_rpm", "model_at_rpm"):
         m = out[key]
         lines.append(
             f"| {key} | {m['roll_frequency_rad_s']:.4f} | {m['roll_damping_ratio']:.4f} "

@@ -11,7 +11,7 @@ The rule: give the container ship the authority of ``paper-consistent-fins8``
 (:mod:`finroll.plant.fin_presets`, "a realistic pair for a ship of this size"): 0.82 deg at
 18 kn, reached here at the straight-running speed of the shaft speed given (70 rpm by
 default). As in the fin presets the hull keeps its own damping (the published ``K_p``): the
-fins' flow-angle damping comes on top. :func:`finroll.studies.fin_sizing` (closed loops,
+fins' flow-angle damping comes on top. :mod:`finroll.studies.fin_sizing` (closed loops,
 each formulation tuned) is the study that then says which area reaches a roll-reduction
 target on a ship.
 """

@@ -10,7 +10,7 @@ starboard side down, a positive rudder angle turns the ship to starboard (``r > 
 
 The equations (``docs/son-nomoto.md``): the forces of :mod:`.forces`, the fin moment
 ``rho u^2 A_f R_f C_L(alpha_m - atan(R_f p / u))`` (the 1-DOF model's, with the surge speed
-as the flow), the constant mass matrix of ``[v, p, r]`` (:meth:`SonNomotoData.mass_matrix`),
+as the flow), the constant mass matrix of ``[v, p, r]`` (:meth:`.data.SonNomotoData.mass_matrix`),
 ``u' = X / (m + m_x)``, and the kinematics ``x' = u cos(psi) - v sin(psi) cos(phi)``,
 ``y' = u sin(psi) + v cos(psi) cos(phi)``, ``psi' = r cos(phi)``, ``phi' = p`` of [F21]'s
 ``container``. The rudder servo ``T_R delta' + delta = delta_c``, the shaft
