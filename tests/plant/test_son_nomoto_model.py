@@ -189,8 +189,9 @@ def test_roll_mode_and_zero_against_the_published_model(ship):
     assert lin.rhp_zeros()[0].real / printed - 1 == pytest.approx(0.0427, abs=2e-3)
 
 
-def test_rhp_zero_against_the_independent_jacobian(ship):
-    """The rudder-to-roll zero at 70 rpm from finite differences of the independent model."""
+def test_rhp_zero_and_roll_mode_against_the_independent_jacobian(ship):
+    """The rudder-to-roll zero and the roll mode at 70 rpm from finite differences of the
+    independent model."""
     x, u = straight_running(ship, 70.0)
     J = _fd_jacobian(x, u)
     lateral = [1, 2, 6, 7, 8]  # v, r, p, phi, delta (the servo: input delta_c)
@@ -204,8 +205,15 @@ def test_rhp_zero_against_the_independent_jacobian(ship):
     coef = coef[np.argmax(np.abs(coef) > 1e-9 * np.max(np.abs(coef))) :]  # rounding leads
     roots = np.roots(coef)
     z_fd = roots[roots.real > 0].real.max()
-    z = linearize_ship(ship).rhp_zeros()
+    lin = linearize_ship(ship)
+    z = lin.rhp_zeros()
     assert z.size == 1 and z[0].imag == 0
+    # the roll mode of the independent Jacobian (its v, r, p, phi block)
+    poles = np.linalg.eigvals(A[:4, :4])
+    pole = poles[np.argmax(poles.imag)]
+    wn, zeta = lin.roll_mode()
+    assert wn == pytest.approx(abs(pole), rel=1e-6)  # 0.2178 rad/s
+    assert zeta == pytest.approx(-pole.real / abs(pole), rel=1e-5)  # 0.0433
     assert z[0].real == pytest.approx(z_fd, rel=1e-5)  # 0.2026 rad/s
     assert z[0].real == pytest.approx(0.2026, abs=1e-4)
 
