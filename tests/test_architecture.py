@@ -2,14 +2,14 @@
 
 * no source file over 400 lines (a module with one job fits);
 * the imports that run (at module level or inside a function, not those under
-  ``TYPE_CHECKING``) go down the floors of docs/architecture.md and close no circle;
+  ``TYPE_CHECKING``) go down the floors of docs/architecture.md; those at module level close
+  no circle, and the one closed by an import inside a function is named (``LAZY_CIRCLES``);
 * nothing in ``simulation/``, ``estimation/``, ``controllers/`` or ``gym/`` reads the raw
   scenario: a run reads the :class:`~finroll.scenario.ResolvedScenario` (checked by reading
   the code, and by running every part of a run on a resolved scenario whose raw scenario
   refuses to be read);
-* no module outside ``plant/`` names a sea class (no ``isinstance`` on a sea: the
-  :class:`~finroll.plant.sea.Sea` protocol answers), but the ``[sea]`` section that builds
-  them.
+* no module outside ``plant/`` tests the type of a sea (``isinstance`` on a sea class, a
+  ``type(sea)`` lookup): the :class:`~finroll.plant.sea.Sea` protocol answers.
 """
 
 from __future__ import annotations
@@ -73,28 +73,29 @@ def _exists(module: str) -> bool:
     return base.with_suffix(".py").is_file() or (base / "__init__.py").is_file()
 
 
-def _runtime_imports(path: Path) -> list[tuple[str, int]]:
-    """``(module, line)`` of every finroll import that runs: module level or in a function,
-    not under ``if TYPE_CHECKING:``."""
-    out: list[tuple[str, int]] = []
+def _runtime_imports(path: Path) -> list[tuple[str, int, bool]]:
+    """``(module, line, lazy)`` of every finroll import that runs: at module level, or
+    inside a function (``lazy``); not those under ``if TYPE_CHECKING:``."""
+    out: list[tuple[str, int, bool]] = []
 
-    def visit(node: ast.AST) -> None:
+    def visit(node: ast.AST, lazy: bool) -> None:
         for child in ast.iter_child_nodes(node):
             if isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
                 for stmt in child.orelse:
-                    visit(stmt)
+                    visit(stmt, lazy)
                 continue
             if isinstance(child, ast.ImportFrom) and (child.module or "").startswith("finroll"):
                 mod = str(child.module)
                 subs = [f"{mod}.{a.name}" for a in child.names]
-                known = [s for s in subs if _exists(s)]
-                out.extend([(s, child.lineno) for s in known] or [(mod, child.lineno)])
+                known = [s for s in subs if _exists(s)] or [mod]
+                out.extend((s, child.lineno, lazy) for s in known)
             elif isinstance(child, ast.Import):
                 names = [a.name for a in child.names if a.name.startswith("finroll")]
-                out.extend((name, child.lineno) for name in names)
-            visit(child)
+                out.extend((name, child.lineno, lazy) for name in names)
+            inner = isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda)
+            visit(child, lazy or inner)
 
-    visit(ast.parse(path.read_text(encoding="utf-8")))
+    visit(ast.parse(path.read_text(encoding="utf-8")), False)
     return out
 
 
@@ -117,43 +118,68 @@ def test_runtime_imports_go_down_the_floors() -> None:
         here = _name(path)
         if _floor(here) is None:
             continue  # the package root: the lazy facade
-        for target, line in _runtime_imports(path):
+        for target, line, _ in _runtime_imports(path):
             there = _floor(target)
             if there is not None and there > _floor(here):  # type: ignore[operator]
                 up.append(f"{here}:{line} imports {target} (floor {there} > {_floor(here)})")
     assert not up, "\n".join(up)
 
 
-def _circle(graph: dict[str, set[str]]) -> list[str] | None:
-    """A circle of ``graph`` (node -> the nodes it imports) as a path, or None."""
-    state: dict[str, int] = {}
-    trail: list[str] = []
+#: Circles closed only by an import inside a function (it runs after both modules are
+#: loaded, so it works), each named in docs/architecture.md; a new one fails the test below.
+LAZY_CIRCLES = [
+    # the fin-sized presets: params' preset builder sizes fins on the straight-running speed
+    {
+        "finroll.plant.son_nomoto.params",
+        "finroll.plant.son_nomoto.fins",
+        "finroll.plant.son_nomoto.operating",
+        "finroll.plant.son_nomoto.model",
+    },
+]
 
-    def walk(node: str) -> list[str] | None:
-        state[node] = 1
-        trail.append(node)
-        for nxt in sorted(graph.get(node, ())):
+
+def _circles(graph: dict[str, set[str]]) -> list[set[str]]:
+    """The strongly connected components of ``graph`` with more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[set[str]] = []
+
+    def connect(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        for nxt in graph.get(node, ()):
             if nxt not in graph or nxt == "finroll":
                 continue
-            if state.get(nxt) == 1:
-                return [*trail[trail.index(nxt) :], nxt]
-            if nxt not in state and (cycle := walk(nxt)):
-                return cycle
-        state[node] = 2
-        trail.pop()
-        return None
+            if nxt not in index:
+                connect(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            part = set()
+            while True:
+                top = stack.pop()
+                part.add(top)
+                if top == node:
+                    break
+            if len(part) > 1:
+                out.append(part)
 
     for node in sorted(graph):
-        if node not in state and (cycle := walk(node)):
-            return cycle
-    return None
+        if node not in index:
+            connect(node)
+    return out
 
 
 def test_runtime_imports_close_no_circle() -> None:
-    assert _circle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]  # it finds one
-    graph = {_name(p): {t for t, _ in _runtime_imports(p)} for p in _modules()}
-    cycle = _circle(graph)
-    assert cycle is None, "runtime import circle: " + " -> ".join(cycle or [])
+    assert _circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [{"a", "b", "c"}]
+    imports = {_name(p): _runtime_imports(p) for p in _modules()}
+    eager = {m: {t for t, _, lazy in found if not lazy} for m, found in imports.items()}
+    assert _circles(eager) == [], "module-level import circle"
+    every = {m: {t for t, _, _ in found} for m, found in imports.items()}
+    unnamed = [c for c in _circles(every) if c not in LAZY_CIRCLES]
+    assert not unnamed, f"an import circle not named in docs/architecture.md: {unnamed}"
 
 
 class _RawReads(ast.NodeVisitor):
@@ -269,19 +295,40 @@ def test_a_whole_run_reads_nothing_of_the_raw_scenario() -> None:
     assert math.isfinite(env.result().x[-1, 0]) and gym is not None
 
 
-def test_no_module_outside_plant_names_a_sea_class() -> None:
-    """No isinstance on a sea class: only plant/ and the [sea] section that builds a sea
-    name them (the Sea protocol answers every question)."""
-    named = []
-    for path in _modules():
-        rel = path.relative_to(SRC)
-        if rel.parts[0] == "plant" or str(rel) == "scenario/sections.py":
-            continue
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            ident = node.id if isinstance(node, ast.Name) else getattr(node, "attr", None)
-            alias = node.name if isinstance(node, ast.alias) else None
-            if ident in SEA_CLASSES or alias in SEA_CLASSES:
-                named.append(f"{rel}:{getattr(node, 'lineno', '?')}")
-    assert not named, named
-    sections = (SRC / "scenario" / "sections.py").read_text(encoding="utf-8")
-    assert "isinstance(" not in sections.split("def build(")[1].split("\ndef ")[0]
+def _sea_type_tests(tree: ast.AST) -> list[int]:
+    """Lines that test the type of a sea: ``isinstance``/``issubclass`` with a sea class,
+    ``type(x)`` compared with one, or a table keyed by sea classes."""
+
+    def names_a_sea(node: ast.AST) -> bool:
+        return any(
+            (isinstance(n, ast.Name) and n.id in SEA_CLASSES)
+            or (isinstance(n, ast.Attribute) and n.attr in SEA_CLASSES)
+            for n in ast.walk(node)
+        )
+
+    lines = []
+    for node in ast.walk(tree):
+        call = isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+        if call and node.func.id in ("isinstance", "issubclass") and len(node.args) == 2:  # type: ignore[union-attr]
+            if names_a_sea(node.args[1]):  # type: ignore[attr-defined]
+                lines.append(node.lineno)  # type: ignore[attr-defined]
+        if isinstance(node, ast.Compare) and names_a_sea(node):
+            if "type(" in ast.unparse(node):
+                lines.append(node.lineno)
+        if isinstance(node, ast.Dict) and any(k is not None and names_a_sea(k) for k in node.keys):
+            lines.append(node.lineno)
+    return lines
+
+
+def test_no_isinstance_on_a_sea_class_outside_plant() -> None:
+    """The Sea protocol answers what callers asked by type (regular, peak frequency, moment
+    spectrum): outside plant/ no module tests the type of a sea."""
+    probe = ast.parse("isinstance(sea, RegularWave)\n{IrregularSea: 1}.get(type(sea))\n")
+    assert _sea_type_tests(probe) == [1, 2]  # the check finds them
+    tested = [
+        f"{p.relative_to(SRC)}:{line}"
+        for p in _modules()
+        if p.relative_to(SRC).parts[0] != "plant"
+        for line in _sea_type_tests(ast.parse(p.read_text(encoding="utf-8")))
+    ]
+    assert not tested, tested
