@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from finroll.cli.main import main
 from finroll.studies import robustness as rb
 
 
@@ -68,7 +69,7 @@ def test_the_targets_compare_with_mpc_qp_at_equal_fin() -> None:
 def test_the_tool_runs_a_small_study_and_writes_strict_json(tmp_path, capsys) -> None:
     out = tmp_path / "rb"
     args = ["--out", str(out), "--controllers", "pid,mpc-qp", "--points", "3", "--samples", "2"]
-    code = rb.main([*args, "--duration", "40", "--workers", "0", "--no-progress"])
+    code = main(["robustness", *args, "--duration", "40", "--workers", "0", "--no-progress"])
     assert code == 0
     data = json.loads((out / "robustness.json").read_text())
     assert set(data["controllers"]) == {"pid", "mpc-qp"}
@@ -84,7 +85,7 @@ def test_the_tool_runs_a_small_study_and_writes_strict_json(tmp_path, capsys) ->
     assert "At equal nominal RMS fin angle, 10 deg" in text
     assert (out / "robustness.md").read_text() == text
     # resumable: a second call reuses every stored run
-    assert rb.main([*args, "--duration", "40", "--workers", "0", "--no-progress"]) == 0
+    assert main(["robustness", *args, "--duration", "40", "--workers", "0", "--no-progress"]) == 0
 
 
 @pytest.mark.parametrize(
@@ -96,9 +97,7 @@ def test_the_tool_runs_a_small_study_and_writes_strict_json(tmp_path, capsys) ->
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, message) -> None:
-    with pytest.raises(SystemExit) as exc:
-        code = rb.main(["--out", str(tmp_path / "x"), "--no-progress", *argv])
-        raise SystemExit(code)
-    assert exc.value.code == 2
+    code = main(["robustness", "--out", str(tmp_path / "x"), "--no-progress", *argv])
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1

@@ -17,8 +17,12 @@ Writing a new controller
    :func:`~finroll.controllers.options.options_class`, one field per option made with the
    helpers of :mod:`finroll.controllers.options` (default, doc, unit, range; the values are
    checked by :mod:`finroll.validate`). Set it as the class attribute ``Options``. A
-   controller with a quadratic cost takes ``weights`` and ``rho``
-   (:func:`~finroll.controllers.weights.weights_option`, :func:`~.weights.resolve_weights`).
+   controller with a quadratic cost inherits ``weights`` and ``rho`` from
+   :class:`~finroll.controllers.weights.WeightOptions` and resolves them with
+   :func:`~.weights.resolve_weights` (which takes the scenario's set from
+   ``problem.default_weights`` when ``weights`` is not given); one that can use the coming
+   wave inherits ``preview`` and ``wave_estimate`` from
+   :class:`~finroll.controllers.options.WaveSourceOptions`.
 3. Keep the constructor ``Cls(problem, **options)``: parse with
    ``self.options = self.Options.parse(self.name, options)`` (unknown names raise
    ``UnknownNameError`` with a "did you mean"), call ``super().__init__(problem)``, check what
@@ -80,7 +84,7 @@ import casadi as ca
 import numpy as np
 
 from finroll.controllers.estimate import Estimate, EstimatedWave
-from finroll.errors import UnknownNameError
+from finroll.fields import check_names
 from finroll.plant.linearize import LinearModel, linearize
 from finroll.plant.model import RollModel
 from finroll.plant.params import ShipParams
@@ -214,12 +218,17 @@ class ControlProblem:
         Peak encounter frequency of the scenario's sea [rad/s]
         (:func:`finroll.plant.sea.peak_encounter_frequency`); None without waves or when the
         problem was built without a scenario.
+    default_weights : {"paper", "bryson"}, mapping or None
+        The weight set an optimal controller uses when its ``weights`` option is not given
+        (:func:`~finroll.controllers.weights.resolve_weights`): the scenario's ``[controller]
+        weights``; None: ``"bryson"``.
     """
 
     params: ShipParams
     Ts: float = 0.5
     preview: Preview | None = None
     sea_frequency: float | None = None
+    default_weights: Any = None
 
     @cached_property
     def model(self) -> RollModel:
@@ -332,7 +341,4 @@ class ControllerBase:
 
 def check_options(controller: str, options: Mapping[str, Any], allowed: Iterable[str]) -> None:
     """Reject option names a controller does not know, with a "did you mean"."""
-    allowed = list(allowed)
-    for key in options:
-        if key not in allowed:
-            raise UnknownNameError(f"option of controller {controller!r}", key, allowed)
+    check_names("controller", controller, options, allowed)

@@ -22,20 +22,15 @@ The targets of the robust formulations (``mpc-multistage``, ``mpc-tube``, ``rmpc
 violation on any plant, and a worst-case reduction at equal RMS fin within 10 % (relative)
 of ``mpc-qp``'s.
 
-Run as a tool (resumable: both campaigns are stored by the sweep engine)::
-
-    python -m finroll.studies.robustness --out DIR [--controllers a,b,...] [--points 6]
-        [--scenario ss6-fins4] [--samples 12] [--duration 1800] [--rms-fin-deg 10]
-        [--workers N] [--no-progress]
-
-It prints the two tables and writes ``OUT/robustness.json`` and ``OUT/robustness.md``.
+``finroll robustness`` (:mod:`finroll.cli.robustness`) runs it (resumable: both campaigns
+are stored by the sweep engine), prints the two tables (:func:`format_tables`) and writes
+``OUT/robustness.json`` and ``OUT/robustness.md``.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-import sys
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
@@ -51,6 +46,8 @@ from finroll.sweep.tables import as_float
 __all__ = [
     "ROBUST",
     "campaign",
+    "failed_runs",
+    "format_tables",
     "knob_at_fin",
     "point_stats",
     "run_robustness",
@@ -242,6 +239,12 @@ def run_robustness(
     }
 
 
+def failed_runs(result: dict[str, Any]) -> int:
+    """Runs of both readings that did not end ok."""
+    readings = (r for e in result["controllers"].values() for r in (e["equal_fin"], e["best"]))
+    return sum(r["failed"] for r in readings if r)
+
+
 def _cell(v: Any, fmt: str = ".1f") -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
@@ -287,69 +290,3 @@ def format_tables(result: dict[str, Any]) -> str:
             f"- {'pass' if t['passed'] else 'MISS'}: {t['target']} ({_cell(t['value'], '.3g')})"
         )
     return "\n".join(lines) + "\n"
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """The tool: run the study, print the tables, write ``OUT/robustness.json`` and ``.md``."""
-    from finroll.cli.checks import (
-        OneLineParser,
-        controller_list,
-        finite_positive_float,
-        integer_at_least,
-    )
-    from finroll.errors import FinrollError
-    from finroll.io import atomic_write_text, dumps_strict
-
-    p = OneLineParser(prog="python -m finroll.studies.robustness")
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument(
-        "--controllers",
-        type=controller_list,
-        default=None,
-        help="controllers with an effort knob (default: all of them)",
-    )
-    p.add_argument("--scenario", default="ss6-fins4", help="base scenario (an irregular sea)")
-    p.add_argument("--points", type=integer_at_least(2), default=6, help="knob values each")
-    p.add_argument("--samples", type=integer_at_least(1), default=12, help="truth plants")
-    p.add_argument("--duration", type=finite_positive_float, default=1800.0, help="[s] per run")
-    p.add_argument(
-        "--rms-fin-deg",
-        type=finite_positive_float,
-        default=10.0,
-        help="the nominal RMS fin angle of the equal-effort reading [deg]",
-    )
-    p.add_argument("--workers", type=integer_at_least(0), default=None)
-    p.add_argument("--no-progress", action="store_true")
-    args = p.parse_args(argv)
-    try:
-        result = run_robustness(
-            args.out,
-            args.controllers,
-            scenario=args.scenario,
-            points=args.points,
-            samples=args.samples,
-            duration=args.duration,
-            rms_fin_deg=args.rms_fin_deg,
-            workers=args.workers,
-            progress=not args.no_progress,
-        )
-    except FinrollError as exc:
-        print(f"robustness: error: {exc}", file=sys.stderr)
-        return 2
-    text = format_tables(result)
-    atomic_write_text(Path(args.out) / "robustness.json", dumps_strict(result, indent=2) + "\n")
-    atomic_write_text(Path(args.out) / "robustness.md", text)
-    print(text, end="")
-    failed = sum(
-        r["failed"]
-        for e in result["controllers"].values()
-        for r in (e["equal_fin"], e["best"])
-        if r
-    )
-    if failed:
-        print(f"robustness: {failed} runs did not end ok", file=sys.stderr)
-    return 1 if failed else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
