@@ -56,7 +56,17 @@ def test_the_built_controller_exposes_its_parsed_options(name: str, problem) -> 
 def test_bryson_is_every_optimal_controllers_default_and_the_paper_set_is_kept() -> None:
     np.testing.assert_array_equal(PAPER_Q, np.diag([1.0, 0.1, 0.1]))  # the paper, Section 4
     assert PAPER_R == 0.01 and not PAPER_Q.flags.writeable
-    optimal = ("lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "rmpc-lmi", "rmpc-offline")
+    optimal = (
+        "lqr",
+        "mpc-qp",
+        "nmpc-ipopt",
+        "nmpc-rti",
+        "mpc-multistage",
+        "mpc-tube",
+        "rmpc-lmi",
+        "rmpc-offline",
+        "rmpc-sat",
+    )
     plain = ControlProblem(preset("paper-printed"))  # no scenario: no default set
     bryson = resolve_weights(plain, "bryson")
     for name in optimal:

@@ -51,18 +51,15 @@ from finroll.controllers.lmi.theorem1 import (
     USE_TOL,
 )
 from finroll.controllers.options import options_class
-from finroll.controllers.plant_set import plant_set_options, plants_of
+from finroll.controllers.plant_set import PlantSetOptions, plants_field, plants_of
 from finroll.plant.lipschitz import Region, lipschitz_bound
 from finroll.plant.params import ShipParams
 
 __all__ = ["SaturatedRobustMPC", "SaturatedRobustMPCOptions"]
 
 
-_PLANTS = plant_set_options("nominal", "whose plants the LMIs (36) are posed for")
-
-
 @options_class
-class SaturatedRobustMPCOptions(LMIOptions):
+class SaturatedRobustMPCOptions(LMIOptions, PlantSetOptions):
     """Options of ``rmpc-sat``: Theorem 1's, the parameter set, and ``verify``.
 
     ``W`` defaults to ``"lipschitz"``: the bound the model backs, largest over the plants of
@@ -80,10 +77,7 @@ class SaturatedRobustMPCOptions(LMIOptions):
         allowed=_W_ALLOWED,
         check=check_W,
     )
-    plants: str = _PLANTS["plants"]
-    half_width: float = _PLANTS["half_width"]
-    samples: int = _PLANTS["samples"]
-    seed: int = _PLANTS["seed"]
+    plants: str = plants_field("nominal", "whose plants the LMIs (36) are posed for")
     verify: bool = opt.flag(True, "Check every solution in numpy (check_saturated).")
 
 

@@ -47,23 +47,18 @@ from finroll.controllers.mpc.nmpc import (
 )
 from finroll.controllers.mpc.problem import MPCProblem, shift_index, terminal_cost
 from finroll.controllers.options import options_class
-from finroll.controllers.plant_set import plant_set_options, plants_of
+from finroll.controllers.plant_set import PlantSetOptions, plants_field, plants_of
 from finroll.plant.model import RollModel
 from finroll.plant.uncertainty import perturbed
 
 __all__ = ["MultistageMPC", "MultistageMPCOptions", "ScenarioTree"]
 
-_PLANTS = plant_set_options("extremes", "of the scenario tree, one branch per plant")
-
 
 @options_class
-class MultistageMPCOptions(NonlinearMPCOptions):
+class MultistageMPCOptions(NonlinearMPCOptions, PlantSetOptions):
     """Options of ``mpc-multistage``: ``nmpc-ipopt``'s, the parameter set and the model."""
 
-    plants: str = _PLANTS["plants"]
-    half_width: float = _PLANTS["half_width"]
-    samples: int = _PLANTS["samples"]
-    seed: int = _PLANTS["seed"]
+    plants: str = plants_field("extremes", "of the scenario tree, one branch per plant")
     model: str = opt.choice(
         "nonlinear",
         "Prediction model of each branch: 'nonlinear' (nmpc-ipopt's map) or 'linear' (the "

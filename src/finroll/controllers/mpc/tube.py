@@ -50,14 +50,12 @@ from finroll.controllers.mpc.problem import MPCProblem
 from finroll.controllers.mpc.tube_bound import ErrorBound, error_bound
 from finroll.controllers.mpc.tube_problem import TubeProblem
 from finroll.controllers.options import options_class
-from finroll.controllers.plant_set import plant_set_options, plants_of
+from finroll.controllers.plant_set import PlantSetOptions, plants_field, plants_of
 from finroll.errors import ParameterError
 from finroll.plant.lipschitz import Region
 from finroll.plant.params import ShipParams
 
 __all__ = ["TubeMPC", "TubeMPCOptions"]
-
-_PLANTS = plant_set_options("corners", "the tube must contain")
 
 
 def _region(name: str, value: Any) -> Region | None:
@@ -67,13 +65,10 @@ def _region(name: str, value: Any) -> Region | None:
 
 
 @options_class
-class TubeMPCOptions(NonlinearMPCOptions):
+class TubeMPCOptions(NonlinearMPCOptions, PlantSetOptions):
     """Options of ``mpc-tube``: the MPC's, the parameter set, the box and the ancillary law."""
 
-    plants: str = _PLANTS["plants"]
-    half_width: float = _PLANTS["half_width"]
-    samples: int = _PLANTS["samples"]
-    seed: int = _PLANTS["seed"]
+    plants: str = plants_field("corners", "the tube must contain")
     region: Region | None = opt.option(
         None,
         "Box of states and inputs on which the model error is bounded; None: the Lipschitz "
