@@ -40,6 +40,7 @@ import numpy as np
 
 from finroll.scenario import load_scenario
 from finroll.studies.tuning.knobs import KNOBS, knob_for
+from finroll.studies.tuning.tune import SLOWEST_FIRST
 from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
 from finroll.sweep.tables import as_float
 
@@ -170,7 +171,9 @@ def targets(table: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _rows_by_label(cfg: SweepConfig, out: Path, run: dict[str, Any]) -> dict[str, list]:
-    run_campaign(cfg, out, **run)
+    # one run per work unit (each with its own passive reference), slowest first: the
+    # nominal sweep is a single scenario point, which would otherwise be one unit on one worker
+    run_campaign(cfg, out, task_runs=1, **run)
     by_label: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for row in read_results(out, cfg):
         by_label[row["controller"]].append(row)
@@ -198,12 +201,15 @@ def run_robustness(
         n: sorted(k.grid(True, points), reverse=k.more_effort == "smaller")  # rising effort
         for n, k in knobs.items()
     }
-    sweep = {_label(n, knobs[n].name, v): (n, knobs[n].options(v)) for n in names for v in grid[n]}
+    slowest = sorted(names, key=lambda n: (*SLOWEST_FIRST, n).index(n))  # started first
+    sweep = {
+        _label(n, knobs[n].name, v): (n, knobs[n].options(v)) for n in slowest for v in grid[n]
+    }
     nominal_cfg = campaign("nominal", sweep, scenario=scenario, samples=1, duration=duration)
     nominal = _rows_by_label(nominal_cfg, out / "nominal", run)
     chosen: dict[str, dict[str, float | None]] = {}
     entries: dict[str, tuple[str, dict[str, Any]]] = {}
-    for n in names:
+    for n in slowest:
         pts = []
         for v in grid[n]:
             rows = [r for r in nominal[_label(n, knobs[n].name, v)] if r.get("status") == "ok"]
