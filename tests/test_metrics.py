@@ -122,6 +122,19 @@ def test_roll_reduction_of_half_amplitude_is_50_percent():
         compute_metrics(ctrl, reference=make_result(phi, name="other"))
 
 
+def test_rms_and_std_roll_reductions_differ_by_a_list():
+    # passive: A sin; controlled: A/2 sin around a list L. std removes the list, rms counts it:
+    # std RR = 50 %, rms RR = 100 (1 - sqrt(A^2/8 + L^2) / (A/sqrt 2)) (whole periods)
+    phi, _ = sinusoid(5.0)
+    amplitude, heel = math.radians(5.0), math.radians(0.7)
+    m = compute_metrics(make_result(0.5 * phi + heel), reference=make_result(phi))
+    assert m["roll_reduction_pct"] == pytest.approx(50.0, rel=1e-9)
+    want = 100.0 * (1.0 - math.sqrt(amplitude**2 / 8 + heel**2) / (amplitude / math.sqrt(2)))
+    assert m["rms_roll_reduction_pct"] == pytest.approx(want, rel=1e-9)
+    no_list = compute_metrics(make_result(0.5 * phi), reference=make_result(phi))
+    assert no_list["rms_roll_reduction_pct"] == pytest.approx(50.0, rel=1e-9)
+
+
 def test_fin_usage_and_stall():
     n1 = 400  # 401 samples, 100 s
     alpha_m = np.zeros(n1 + 1)

@@ -1,7 +1,9 @@
 """Performance indices of a closed-loop run (docs/seakeeping.md, "Performance indices").
 
 Roll reduction ``RR = 100 (1 - std(phi_ctrl) / std(phi_passive))`` on the same waves with the
-transient removed; significant roll amplitude ``2 std(phi)`` (narrow band); fin usage; stall;
+transient removed (``roll_reduction_pct``: the mean roll, a list, is removed), and beside it the
+RMS-based ``100 (1 - rms(phi_ctrl) / rms(phi_passive))`` (``rms_roll_reduction_pct``: a list
+counts as roll); significant roll amplitude ``2 std(phi)`` (narrow band); fin usage; stall;
 timing; roll-induced motion sickness incidence (O'Hanlon & McCauley 1974 in Lloyd's form) at
 the deck edge, half the truth plant's beam off the centreline (:func:`deck_edge`); and the
 NORDFORSK (1987) RMS roll criteria, kept as data with their source.
@@ -54,7 +56,7 @@ _FAILED = ("infeasible", "failed")
 NO_MOTION_RAD = 1e-9
 #: The keys :func:`compute_metrics` keeps for a run that stopped early.
 _KEPT = ("error", "n_steps", "duration_s")
-_REDUCTIONS = ("roll_reduction_pct", "max_roll_reduction_pct")
+_REDUCTIONS = ("roll_reduction_pct", "rms_roll_reduction_pct", "max_roll_reduction_pct")
 #: Exposure time of the MSI of :func:`compute_metrics` [h] (the only one the fit is for).
 MSI_EXPOSURE_H = 2.0
 
@@ -148,7 +150,8 @@ def compute_metrics(
         (2 std, a narrow-band statistic of an irregular sea: NaN on a regular wave, where
         2 std is sqrt(2) times the amplitude; :func:`is_regular_wave`),
         ``roll_amplitude_ss_deg`` (max |phi|: on a regular wave the steady amplitude),
-        ``roll_reduction_pct`` (``100 (1 - std / std_ref)``),
+        ``roll_reduction_pct`` (``100 (1 - std / std_ref)``, the mean roll removed),
+        ``rms_roll_reduction_pct`` (``100 (1 - rms / rms_ref)``, a mean roll counted),
         ``max_roll_reduction_pct`` (of max |phi|); fin use over the whole run:
         ``max_fin_deg``, ``rms_fin_deg`` (alpha_m), ``max_fin_rate_deg_s`` (the truth's
         largest rate inside each sample, ``fin_rate_max``), ``rms_fin_rate_deg_s`` (RMS of the
@@ -181,6 +184,7 @@ def compute_metrics(
         "significant_roll_deg": math.nan if regular else to_deg(2.0 * _std(phi[ss])),
         "roll_amplitude_ss_deg": to_deg(_max_abs(phi[ss])),
         "roll_reduction_pct": math.nan,
+        "rms_roll_reduction_pct": math.nan,
         "max_roll_reduction_pct": math.nan,
     }
     if reference is not None:
@@ -188,6 +192,7 @@ def compute_metrics(
             raise ValueError("reference must be a run of the same scenario and sample time")
         ref = reference.x[_steady(reference, transient), 0]
         out["roll_reduction_pct"] = _reduction(_std(phi[ss]), _std(ref), reference.ok)
+        out["rms_roll_reduction_pct"] = _reduction(_rms(phi[ss]), _rms(ref), reference.ok)
         out["max_roll_reduction_pct"] = _reduction(_max_abs(phi[ss]), _max_abs(ref), reference.ok)
     at_angle = np.abs(alpha_m) >= lim.alpha_sat * (1.0 - _AT_LIMIT)
     at_rate = result.fin_rate_max >= lim.slew * (1.0 - _AT_LIMIT)
