@@ -80,6 +80,32 @@ def test_omega_from_the_sea_or_a_number(problem) -> None:
         assert info.value.field == name
 
 
+def test_default_omega_is_the_seas_on_an_irregular_sea_and_natural_on_a_regular_wave() -> None:
+    # ss5: beam JONSWAP, the encounter frequency of the peak is 2 pi / Tp (cos 90 deg = 0)
+    irregular = load_scenario("ss5").resolve()
+    assert irregular.problem.irregular_sea
+    w_sea = 2 * math.pi / irregular.sea.Tp
+    assert PhaseLead(irregular.problem).omega == pytest.approx(w_sea, rel=1e-12)
+    # paper: a regular wave whose encounter frequency is not the natural one
+    regular = load_scenario("paper").resolve()
+    assert not regular.problem.irregular_sea
+    w_n = regular.problem.params.natural_frequency
+    assert regular.problem.sea_frequency is not None
+    assert abs(regular.problem.sea_frequency - w_n) > 1e-3 * w_n
+    assert PhaseLead(regular.problem).omega == pytest.approx(w_n, rel=1e-12)
+    # calm water and a problem without a scenario: natural
+    assert PhaseLead(ControlProblem(preset("paper-printed"))).omega == pytest.approx(
+        preset("paper-printed").natural_frequency, rel=1e-12
+    )
+    # the explicit choices still override the default
+    assert PhaseLead(irregular.problem, omega="natural").omega == pytest.approx(
+        irregular.problem.params.natural_frequency, rel=1e-12
+    )
+    assert PhaseLead(regular.problem, omega="sea").omega == pytest.approx(
+        regular.problem.sea_frequency, rel=1e-12
+    )
+
+
 def test_conformance(problem) -> None:
     check_controller(PhaseLead(problem), problem, n_steps=20)
 

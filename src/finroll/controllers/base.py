@@ -214,12 +214,16 @@ class ControlProblem:
         Peak encounter frequency of the scenario's sea [rad/s]
         (:func:`finroll.plant.sea.peak_encounter_frequency`); None without waves or when the
         problem was built without a scenario.
+    irregular_sea : bool
+        True when the scenario's sea is irregular (a spectrum); False on a regular wave, in
+        calm water and for a problem built without a scenario.
     """
 
     params: ShipParams
     Ts: float = 0.5
     preview: Preview | None = None
     sea_frequency: float | None = None
+    irregular_sea: bool = False
 
     @cached_property
     def model(self) -> RollModel:

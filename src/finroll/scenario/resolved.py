@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from finroll.plant.params import ShipParams
 from finroll.plant.sea import Sea, WavePreview, peak_encounter_frequency
+from finroll.plant.waves import IrregularSea
 
 if TYPE_CHECKING:
     from finroll.controllers.base import ControlProblem
@@ -100,12 +101,17 @@ class ResolvedScenario:
 
     @cached_property
     def problem(self) -> ControlProblem:
-        """What the controller may know: its model, ``Ts``, :attr:`preview` and the sea's peak
-        encounter frequency (built once)."""
+        """What the controller may know: its model, ``Ts``, :attr:`preview`, the sea's peak
+        encounter frequency and whether the sea is irregular (built once)."""
         from finroll.controllers.base import ControlProblem  # casadi: imported on demand
 
-        omega = peak_encounter_frequency(self.sea)
-        return ControlProblem(self.params, Ts=self.Ts, preview=self.preview, sea_frequency=omega)
+        return ControlProblem(
+            self.params,
+            Ts=self.Ts,
+            preview=self.preview,
+            sea_frequency=peak_encounter_frequency(self.sea),
+            irregular_sea=isinstance(self.sea, IrregularSea),
+        )
 
     def wave_moment(self, t: ArrayLike) -> np.ndarray:
         """Truth wave roll moment [N m] at times ``t`` [s] (zeros without waves)."""

@@ -32,9 +32,11 @@ fin authority (its static heel), a linear (large ``roll_sat``) law does not; wit
 near-relay with a 40 deg lead can self-excite a roll. In irregular seas above the roll
 resonance this softening is part of why the law reduces roll.
 
-Options: ``omega`` (``"natural"``: the model's natural roll frequency; ``"sea"``: the peak
-encounter frequency of the scenario's sea, ``problem.sea_frequency``, falling back to the
-natural one when the problem has none; or a number [rad/s]); ``lead_deg``; ``roll_sat_deg``,
+Options: ``omega`` (``"auto"``, the default: the sea's peak encounter frequency on an
+irregular sea, the natural roll frequency on a regular wave, in calm water and without a
+scenario; ``"natural"``: the model's natural roll frequency; ``"sea"``: the peak encounter
+frequency of the scenario's sea, ``problem.sea_frequency``, falling back to the natural one
+when the problem has none; or a number [rad/s]); ``lead_deg``; ``roll_sat_deg``,
 the switching smoothness and the effort knob (default 0.05 deg: a relay for any roll above
 about 0.2 deg; 1 deg: 93 / 89 %, 10 deg: 67 / 72 % of the bound); ``u_max``.
 """
@@ -60,7 +62,7 @@ __all__ = ["DEFAULT_ROLL_SAT_DEG", "PhaseLead", "PhaseLeadOptions", "lead_angle"
 #: Default switching smoothness [deg]: the law is a relay for rolls above about 0.2 deg.
 DEFAULT_ROLL_SAT_DEG = 0.05
 _LEADS = ("auto", "linear")
-_OMEGAS = ("natural", "sea")
+_OMEGAS = ("auto", "natural", "sea")
 
 
 def lead_angle(problem: ControlProblem, omega: float, u_max: float, kind: str = "auto") -> float:
@@ -100,11 +102,12 @@ class PhaseLeadOptions(Options):
     """Options of ``phase-lead``."""
 
     omega: Any = opt.option(
-        "natural",
-        "Frequency of the advance: 'natural' roll frequency of the model, 'sea' the peak "
-        "encounter frequency of the scenario's sea (natural without one), or a number.",
+        "auto",
+        "Frequency of the advance: 'auto' is 'sea' on an irregular sea and 'natural' "
+        "otherwise; 'natural' the roll frequency of the model, 'sea' the peak encounter "
+        "frequency of the scenario's sea (natural without one), or a number.",
         unit="rad/s",
-        allowed="'natural', 'sea' or a number > 0",
+        allowed="'auto', 'natural', 'sea' or a number > 0",
         check=_omega,
     )
     lead_deg: Any = opt.option(
@@ -154,7 +157,8 @@ class PhaseLead(ControllerBase):
         prm = problem.params
         self.u_max = resolve_u_max(problem, o.u_max)
         self.du_max = problem.limits.command_step(problem.Ts)
-        if o.omega == "sea" and problem.sea_frequency is not None:
+        use_sea = o.omega == "sea" or (o.omega == "auto" and problem.irregular_sea)
+        if use_sea and problem.sea_frequency is not None:
             self.omega = problem.sea_frequency
         elif isinstance(o.omega, float):
             self.omega = o.omega
