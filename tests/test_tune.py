@@ -14,6 +14,7 @@ from finroll.cli.main import main
 from finroll.scenario import load_scenario
 from finroll.simulation.authority import fin_authority, regular_sea_bound_pct
 from finroll.studies.tuning import TuneSpec, at_effort, budget_point, pareto_front, run_tune
+from finroll.studies.tuning.fronts import SE_KEYS
 from finroll.studies.tuning.knobs import KNOBS
 from finroll.studies.tuning.tune import _points
 
@@ -127,11 +128,16 @@ def test_tune_json_layout_and_strict(paper_tune):
         26.79, abs=0.01
     )
     assert set(data["controllers"]) == {"mpc-qp", "pid"}
-    for entry in data["controllers"].values():
-        assert set(entry) == {"front", "best", "at_budget"}
+    for name, entry in data["controllers"].items():
+        keys = {"controller", "estimator", "options", "knob", "front", "best", "at_budget"}
+        assert set(entry) == keys
+        assert entry["controller"] == name and entry["estimator"] is None
         assert entry["at_budget"] is None  # no --budget-rms-fin-deg
-        assert entry["front"] and all(set(p) == FRONT_KEYS for p in entry["front"])
+        seed_keys = {"rms_roll_reduction_pct", "per_seed", *SE_KEYS.values()}
+        assert entry["front"] and all(set(p) == FRONT_KEYS | seed_keys for p in entry["front"])
         assert FRONT_KEYS <= set(entry["best"])
+        for p in entry["front"]:  # a regular sea: one deterministic run per point
+            assert p["roll_reduction_se_pct"] is None and len(p["per_seed"]) == 1
     assert json.loads((out / "tune.json").read_text()) == data
     assert {"report.md", "report.html", "fronts.png", "tuned.toml", "train"} <= {
         p.name for p in out.iterdir()

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from finroll.variant_runs import check_variant, check_variants
 from finroll.variants import (
     Variant,
     VariantError,
     apply_settings,
-    check_variant,
-    check_variants,
     format_variant,
     format_variants,
     parse_variant,
@@ -71,7 +70,7 @@ def test_a_list_splits_at_commas_outside_brackets_and_quotes() -> None:
         ("mpc-qp[N=3]x", "must end the entry with ']'"),
         ("mpc-qp[]", "empty []"),
         ("mpc-qp[N]", "setting 'N' is not KEY=VALUE"),
-        ("mpc-qp[N=]", "'mpc-qp[N=]': N: no value after '='"),
+        ("mpc-qp[N=]", "--controllers 'mpc-qp[N=]': N: no value after '='"),
         ("mpc-qp[N=3;N=4]", "N is set twice"),
         ("mpc-qp[2x=3]", "'2x' is not an option name"),
         ("mpc-qp[omega=a b]", "omega: 'a b' is neither a TOML value"),

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ class PairedDifference:
 
 
 def paired_difference(
-    a: Mapping[int, float] | Sequence[float], b: Mapping[int, float] | Sequence[float]
+    a: Mapping[Any, float] | Sequence[float], b: Mapping[Any, float] | Sequence[float]
 ) -> PairedDifference:
     """``a - b`` paired seed by seed (mappings: over the seeds both have; sequences: by index).
 

@@ -20,6 +20,21 @@ units), e.g.::
     [controllers.pid]
     gain_scale = 0.3
 
+A table may be a variant (:mod:`finroll.variants`): its name is then the variant's label, and
+two keys beside the options say what it is, ``controller`` (the registered controller, when
+the label is not its name) and ``estimator`` (the estimator its runs are given)::
+
+    [controllers."mpc-qp+kf"]
+    controller = "mpc-qp"
+    estimator = "kalman"
+    wave_estimate = true
+    weights = "bryson"
+    rho = 0.0316
+
+``finroll compare --tuned FILE`` and ``finroll at-sea --tuned FILE`` run every table of the
+file as a variant labelled ``LABEL@tuned`` (:func:`tuned_variants`); ``--weights FILE`` gives
+the options of each table to the run of that label.
+
 Other top-level tables (e.g. ``[tune]`` with the scenario and the budget) are ignored. A
 controller of the file that a run does not include is ignored; one of the run that the file
 does not name keeps its defaults. Unknown controller or option names and bad values are
@@ -41,17 +56,47 @@ from finroll.errors import FinrollError, ScenarioError
 
 if TYPE_CHECKING:
     from finroll.controllers.options import Options
+    from finroll.variants import Variant
 
 __all__ = [
+    "RESERVED_KEYS",
+    "TUNED_SUFFIX",
     "WEIGHT_CHOICES",
     "has_weights",
     "load_tuned",
     "run_options",
+    "table_options",
+    "tuned_variants",
     "with_scenario_weights",
 ]
 
 #: The names ``--weights`` accepts besides a file.
 WEIGHT_CHOICES = ("paper", "bryson")
+#: The keys of a table that are not options: what the variant is.
+RESERVED_KEYS = ("controller", "estimator")
+#: Appended to a table's label when ``--tuned`` runs it.
+TUNED_SUFFIX = "@tuned"
+
+
+def table_options(table: Mapping[str, Any]) -> dict[str, Any]:
+    """The options of a ``tuned.toml`` table (its :data:`RESERVED_KEYS` left out)."""
+    return {k: v for k, v in table.items() if k not in RESERVED_KEYS}
+
+
+def _check_variant_keys(name: str, table: Mapping[str, Any]) -> str:
+    """The controller a table is for (its ``controller`` key, else its name); the estimator
+    name checked."""
+    from finroll.estimation.registry import check_estimator_name
+
+    controller = table.get("controller", name)
+    if not isinstance(controller, str) or not controller:
+        raise ScenarioError(f"controller = {controller!r}: expected a controller name")
+    estimator = table.get("estimator")
+    if estimator is not None:
+        if not isinstance(estimator, str):
+            raise ScenarioError(f"estimator = {estimator!r}: expected an estimator name")
+        check_estimator_name(estimator)
+    return controller
 
 
 def _options_class(controller: str | type) -> type[Options] | None:
@@ -93,9 +138,10 @@ def load_tuned(path: str | Path) -> dict[str, dict[str, Any]]:
         if not isinstance(options, Mapping):
             raise ScenarioError(f"{where}: expected a table of options")
         try:
-            cls = _options_class(name)
+            controller = _check_variant_keys(name, options)
+            cls = _options_class(controller)
             if cls is not None:
-                cls.parse(name, options)
+                cls.parse(controller, table_options(options))
         except FinrollError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
         out[name] = dict(options)
@@ -115,7 +161,21 @@ def run_options(weights: str | Path | None, controllers: Iterable[str]) -> dict[
     if str(weights) in WEIGHT_CHOICES:
         return {n: {"weights": str(weights)} for n in names if has_weights(n)}
     tuned = load_tuned(weights)
-    return {n: tuned[n] for n in names if n in tuned}
+    return {n: table_options(tuned[n]) for n in names if n in tuned}
+
+
+def tuned_variants(path: str | Path) -> list[Variant]:
+    """Every table of a ``tuned.toml`` as a variant labelled ``LABEL@tuned`` (checked)."""
+    from finroll.variants import Variant
+
+    out = []
+    for name, table in load_tuned(path).items():
+        options = tuple(sorted(table_options(table).items()))
+        controller = str(table.get("controller", name))
+        estimator = table.get("estimator")
+        label = f"{name}{TUNED_SUFFIX}"
+        out.append(Variant(controller, options, estimator, label, tuned=str(path)))
+    return out
 
 
 def with_scenario_weights(

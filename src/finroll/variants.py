@@ -22,7 +22,8 @@ is the entry as :func:`format_variant` prints it (the name alone when it has no 
 
 ``--set LABEL.OPTION=VALUE`` (repeatable) sets one option of the entry of that label, the
 same as writing it inside its brackets. Every name and value is checked before anything runs
-(:func:`check_variant`); each error is one line that quotes the entry and names its bad part.
+(:func:`finroll.variant_runs.check_variant`); each error is one line that quotes the entry and
+names its bad part.
 """
 
 from __future__ import annotations
@@ -42,10 +43,7 @@ __all__ = [
     "Variant",
     "VariantError",
     "apply_settings",
-    "as_variants",
     "check_unique",
-    "check_variant",
-    "check_variants",
     "format_value",
     "format_variant",
     "format_variants",
@@ -205,7 +203,7 @@ def parse_variant(text: str, where: str = "--controllers") -> Variant:
         One line quoting the entry and naming what is wrong in it.
     """
     entry = text.strip()
-    here = f"{where}: {entry!r}"
+    here = f"{where} {entry!r}"
     if not entry:
         raise VariantError(f"{where}: an empty controller entry")
     head, bracket, rest = entry.partition("[")
@@ -242,7 +240,7 @@ def parse_variants(text: str, where: str = "--controllers") -> list[Variant]:
     VariantError
         For a bad entry, no entry at all, or two entries of one label.
     """
-    entries = [e for e in _split(text, ",", where) if e.strip()]
+    entries = [e for e in _split(text, ",", f"{where} {text.strip()!r}") if e.strip()]
     if not entries:
         raise VariantError(f"{where}: give at least one controller")
     variants = [parse_variant(e, where) for e in entries]
@@ -331,50 +329,3 @@ def apply_settings(
             else:
                 out[i] = replace(v.with_options(**{key: parsed}), label=v.name)
     return out
-
-
-# Checking ------------------------------------------------------------------------------------
-def _options_class(controller: str) -> Any:
-    from finroll.controllers.registry import spec
-
-    s = spec(controller)
-    if s.missing():
-        return None  # cannot be built here; its run says so
-    return getattr(s.load(), "Options", None)
-
-
-def check_variant(variant: Variant, where: str = "--controllers") -> Variant:
-    """``variant`` if its controller, estimator and every option value are valid.
-
-    The controller must be registered (or a loadable ``module:Class``), the estimator
-    registered, and the options accepted by the controller's options class (a controller
-    without one, a plugin of the protocol only, checks them when it is built).
-
-    Raises
-    ------
-    VariantError
-        One line: the entry, and the name or value that is wrong with its allowed values.
-    """
-    from finroll.estimation.registry import check_estimator_name
-
-    here = f"{where}: {format_variant(variant)!r}"
-    try:
-        cls = _options_class(variant.controller)
-        if variant.estimator is not None:
-            check_estimator_name(variant.estimator)
-        if cls is not None:
-            cls.parse(variant.controller, variant.options_dict)
-    except FinrollError as exc:
-        raise VariantError(f"{here}: {exc}") from None
-    return variant
-
-
-def check_variants(variants: Sequence[Variant], where: str = "--controllers") -> list[Variant]:
-    """Every entry checked (:func:`check_variant`) and the labels distinct."""
-    check_unique(variants, where)
-    return [check_variant(v, where) for v in variants]
-
-
-def as_variants(entries: Iterable[str | Variant]) -> list[Variant]:
-    """Names or variants as variants (a plain name: the controller with its defaults)."""
-    return [e if isinstance(e, Variant) else parse_variant(e) for e in entries]

@@ -214,6 +214,49 @@ def controller_list(text: str) -> list[str]:
     return names
 
 
+def variant_list(text: str) -> list[Any]:
+    """argparse type: a ``--controllers`` value of variants (:mod:`finroll.variants`)."""
+    from finroll.variants import parse_variants
+
+    try:
+        return parse_variants(text, "entry")
+    except FinrollError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_variant_options(p: argparse.ArgumentParser, required: bool = False) -> None:
+    """``--controllers`` as variants and the repeatable ``--set LABEL.OPTION=VALUE``."""
+    p.add_argument(
+        "--controllers",
+        required=required,
+        type=variant_list,
+        default=None,
+        metavar="ENTRIES",
+        help="comma-separated controllers or variants [LABEL=]NAME[KEY=VALUE;...;"
+        "estimator=NAME], e.g. lqr,kf=mpc-qp[estimator=kalman;wave_estimate=true] "
+        "(docs/variants.md)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="LABEL.OPTION=VALUE",
+        help="set one option of the entry of that label (repeatable)",
+    )
+
+
+def checked_variants(variants: list[Any] | None, settings: list[str]) -> list[Any]:
+    """``--controllers`` with ``--set`` applied, every name and value checked (UsageError)."""
+    from finroll.variant_runs import check_variants
+    from finroll.variants import apply_settings
+
+    try:
+        out = apply_settings(variants or [], settings)
+        return check_variants(out)
+    except FinrollError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def estimator_name(text: str) -> str:
     """A registered estimator name (``--estimator``), else a usage error naming the known."""
     from finroll.estimation.registry import check_estimator_name

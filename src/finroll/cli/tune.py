@@ -1,6 +1,7 @@
 """The ``finroll tune`` subcommand.
 
-``finroll tune --scenario S --controllers a,b,... [--seeds 1-3] [--held-out-seeds 11-13]
+``finroll tune --scenario S --controllers a,b,... [--set LABEL.OPTION=VALUE] [--estimator NAME]
+[--seeds 1-3] [--held-out-seeds 11-13]
 [--budget-rms-fin-deg X] [--points N] [--duration S] --out DIR [--json FILE|-] [--workers N]
 [--scheduler ADDRESS] [--no-progress]``
 
@@ -19,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from finroll.cli.checks import (
+    add_variant_options,
     check_output_dir,
     check_output_file,
+    estimator_option,
     finite_positive_float,
     integer_at_least,
     one_line,
@@ -49,35 +52,29 @@ def seed_list(text: str) -> tuple[int, ...]:
     return tuple(seeds)
 
 
-def _names(text: str) -> tuple[str, ...]:
-    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
-    if not names:
-        raise argparse.ArgumentTypeError("give at least one controller name")
-    return names
-
-
 def cmd_tune(args: argparse.Namespace) -> int:
     """Run (or resume) the tuning campaigns and write the fronts, table, tuned.toml, JSON."""
-    from finroll.controllers.registry import spec
+    from finroll.cli.checks import checked_variants
     from finroll.io import atomic_write_text, dumps_strict
     from finroll.report.tune import front_table_rows, write_tune_outputs
-    from finroll.studies.tuning import TuneSpec, knob_for, run_tune
+    from finroll.studies.tuning import TuneSpec, run_tune
+    from finroll.studies.tuning.tune import tune_variants
 
-    for name in args.controllers:
-        spec(name)
-        knob_for(name)
+    variants = checked_variants(args.controllers, args.set)
     check_output_dir(args.out)
     if args.json:
         check_output_file(args.json, "--json")
     tune_spec = TuneSpec(
         scenario=args.scenario,
-        controllers=args.controllers,
+        controllers=tuple(variants),
+        estimator=args.estimator,
         seeds=args.seeds,
         held_out_seeds=args.held_out_seeds,
         budget_rms_fin_deg=args.budget_rms_fin_deg,
         duration_s=args.duration,
         points=args.points,
     )
+    tune_variants(tune_spec)  # every knob and label checked before any run
     result = run_tune(
         tune_spec,
         args.out,
@@ -96,7 +93,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
             name, knob, value, rr, fin = row[:5]
             mark = "  <- best" if row[-1] else ""
             point = f"{knob} = {value:g}"
-            print(f"{name:<14} {point:<20} RR {rr:6.2f} %  RMS fin {fin:5.2f} deg{mark}")
+            print(f"{name:<22} {point:<20} RR {rr:6.2f} %  RMS fin {fin:5.2f} deg{mark}")
     print(
         f"finroll tune: {result.ran} runs now, {result.stored} reused; wrote "
         f"{len(written)} files to {args.out}/ (tuned.toml, tune.json, report.html)",
@@ -134,9 +131,8 @@ def add_tune_command(subparsers: Any) -> argparse.ArgumentParser:
         "evaluate the front on held-out seeds; resumes what OUT holds.",
     )
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
-    p.add_argument(
-        "--controllers", required=True, type=_names, help="comma-separated names, e.g. lqr,pid"
-    )
+    add_variant_options(p, required=True)
+    estimator_option(p)
     p.add_argument("--seeds", type=seed_list, help="training wave seeds (default 1-3)")
     p.add_argument("--held-out-seeds", type=seed_list, help="evaluation wave seeds (default 11-13)")
     p.add_argument(

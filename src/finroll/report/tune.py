@@ -18,6 +18,7 @@ from typing import Any
 
 from finroll.io import dumps_strict
 from finroll.report.document import Document
+from finroll.report.paired import SE_NOTE, add_paired_section, dropped_notes
 from finroll.studies.tuning.tune import CAMPAIGNS, TuneResult
 
 __all__ = ["front_table_rows", "plot_fronts", "tuned_toml", "write_tune_outputs"]
@@ -144,7 +145,8 @@ def _document(result: TuneResult) -> Document:
                     name,
                     f"{knob} = {value:g}",
                     b["roll_reduction_pct"],
-                    b["roll_reduction_std_pct"],
+                    b.get("roll_reduction_se_pct"),
+                    b.get("rms_roll_reduction_pct"),
                     b["rms_fin_deg"],
                     b["share_of_bound_pct"],
                     b["training"]["roll_reduction_pct"],
@@ -155,18 +157,18 @@ def _document(result: TuneResult) -> Document:
             "controller",
             "chosen",
             "roll reduction [%]",
-            "spread over seeds [pct-pt]",
+            "± SE [pct-pt]",
+            "RMS-based roll reduction [%]",
             "RMS fin [deg]",
             "share of the bound [%]",
             "training roll reduction [%]",
         ],
         rows,
     )
+    doc.paragraph(SE_NOTE)
+    add_paired_section(doc, data)
     notes = [
-        f"{name}: the Pareto filter dropped {', '.join(f'{v:g}' for v in values)} "
-        "(more effort, no more roll reduction: the knob overdrives there)"
-        for name, values in result.dropped.items()
-        if values
+        f"{name}: the Pareto filter dropped {text}" for name, text in dropped_notes(result).items()
     ]
     notes += [f"not ok, left out: {line}" for line in result.failed]
     if notes:
@@ -180,7 +182,7 @@ def write_tune_outputs(result: TuneResult, out: str | Path) -> list[Path]:
     doc.attach("tune.json", dumps_strict(result.data, indent=2) + "\n")
     header = (
         f"finroll tune on {result.data['scenario']}: the chosen point of each controller.\n"
-        "Read with: finroll compare ... --weights tuned.toml"
+        "Run with: finroll compare --tuned tuned.toml ... (or at-sea --tuned tuned.toml)"
     )
     doc.attach("tuned.toml", tuned_toml(result.tuned, header))
     return doc.write(out, keep=CAMPAIGNS)

@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from finroll.controllers.registry import make_controller, spec
+from finroll.controllers.registry import make_controller
 from finroll.errors import FinrollError
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import SimResult, simulate
@@ -28,6 +28,8 @@ from finroll.simulation.metrics import compute_metrics, metric_notes, timing_sum
 from finroll.simulation.outcome import FAILED, OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
 from finroll.tuned import with_scenario_weights
+from finroll.variant_runs import controller_label, run_entries
+from finroll.variants import Variant
 
 if TYPE_CHECKING:
     from finroll.controllers.base import Controller, ControlProblem
@@ -188,11 +190,15 @@ class RunRequest:
         ``build(problem) -> Controller``, given the scenario's shared ControlProblem.
     is_reference : bool
         True for a plain ``passive`` (no options): its run is the reference's, not made twice.
+    estimator : str or None
+        The registered estimator this run's controller is given (a variant's); None: the
+        scenario's ``[estimator]``.
     """
 
     label: str
     build: Callable[[ControlProblem], Controller]
     is_reference: bool = False
+    estimator: str | None = None
 
 
 def _run_one(
@@ -225,7 +231,13 @@ def _run_one(
         error = f"{type(exc).__name__} in the build: {exc}"
         return _not_run(request.label, "not built", error, exc, reference)
     try:
-        result = simulate(controller, resolved, progress=progress, memory_limit_gb=memory_limit_gb)
+        result = simulate(
+            controller,
+            resolved,
+            estimator=request.estimator,
+            progress=progress,
+            memory_limit_gb=memory_limit_gb,
+        )
         return _evaluated(request.label, result, reference)
     except Exception as exc:
         if strict:
@@ -322,17 +334,9 @@ def run_against_reference(
     return comparison
 
 
-def controller_label(controller: str | type) -> str:
-    """The label of a run: a name as given, a class by its ``name`` (else its class name)."""
-    if isinstance(controller, str):
-        return controller
-    name = getattr(controller, "name", None)
-    return name if isinstance(name, str) and name else controller.__name__
-
-
 def run_comparison(
     scenario: ResolvedScenario | Scenario | str,
-    controllers: str | type | Sequence[str | type],
+    controllers: str | type | Variant | Sequence[str | type | Variant],
     *,
     options: dict[str, dict[str, Any]] | None = None,
     progress: Callable[[str, int, int], Any] | None = None,
@@ -344,13 +348,15 @@ def run_comparison(
     ----------
     scenario : ResolvedScenario, Scenario or str
         The scenario (resolved once here if it is not), or its name or path.
-    controllers : str, class, or a sequence of them
-        Registry names, ``"package.module:Class"`` entry points or controller classes taking
+    controllers : str, class, Variant, or a sequence of them
+        Registry names, ``"package.module:Class"`` entry points, controller classes taking
         ``(problem, **options)`` (a class runs under its ``name``, see
-        :func:`controller_label`); a controller given twice runs once.
+        :func:`controller_label`), or :class:`~finroll.variants.Variant` entries (their
+        options and estimator, under their label); a controller given twice runs once.
     options : dict, optional
-        Options per controller label, passed to ``make_controller``; the scenario's
-        ``[controller] weights`` is added to an optimal controller's that set none.
+        Options per controller label, passed to ``make_controller`` (a variant's own options
+        are laid over them); the scenario's ``[controller] weights`` is added to an optimal
+        controller's that set none.
     progress : callable, optional
         ``progress(controller, done_steps, total_steps)``.
     memory_limit_gb : float [GB]
@@ -364,29 +370,20 @@ def run_comparison(
         comparison over the memory limit (before anything runs).
     """
     resolved = resolve_scenario(scenario)
-    options = options or {}
-    if isinstance(controllers, str | type):
-        controllers = [controllers]
-    by_label: dict[str, str | type] = {}
-    for c in dict.fromkeys(controllers):
-        label = controller_label(c)
-        if label in by_label:
-            raise FinrollError(f"controllers: two controllers are labelled {label!r}")
-        if isinstance(c, str):
-            spec(c)  # unknown names fail now, with a suggestion
-        by_label[label] = c
-    names = list(by_label)
-    runs = len(names) + (REFERENCE not in names or bool(options.get(REFERENCE)))
+    by_label = run_entries(controllers, options or {})
+    plain = {n: c == REFERENCE and not o and e is None for n, (c, o, e) in by_label.items()}
+    runs = len(by_label) + (REFERENCE not in by_label or not plain[REFERENCE])
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
     weights = resolved.scenario.controller.weights
-    chosen = {n: with_scenario_weights(n, options.get(n, {}), weights) for n in names}
+    chosen = {n: with_scenario_weights(c, o, weights) for n, (c, o, _) in by_label.items()}
     requests = [
         RunRequest(
             name,
             # mypy cannot type a lambda whose extra arguments have defaults
             lambda problem, _c=c, _n=name: make_controller(_c, problem, **chosen[_n]),  # type: ignore[misc]
-            is_reference=c == REFERENCE and not options.get(name),
+            is_reference=plain[name],
+            estimator=estimator,
         )
-        for name, c in by_label.items()
+        for name, (c, _, estimator) in by_label.items()
     ]
     return run_against_reference(resolved, requests, progress=progress)

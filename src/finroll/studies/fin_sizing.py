@@ -12,8 +12,12 @@ and the measured numbers are in ``docs/sizing.md``.
 
 Run as a tool::
 
-    python -m finroll.studies.fin_sizing --out sizing --controllers lqr,mpc-qp,pid \\
+    python -m finroll.studies.fin_sizing --out sizing \\
+        --controllers "phase-lead,lqr,mpc-qp,kf=mpc-qp[estimator=kalman;wave_estimate=true]" \\
         --scales 8,16,24,32,48 [--duration 1200] [--points 6] [--workers 2]
+
+``--controllers`` takes variants (:mod:`finroll.variants`): the estimated, wave-predicting
+formulations beside the full-state ones, each tuned with its estimator and options fixed.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from finroll.plant.params import preset
+from finroll.variants import Variant
 
 __all__ = ["SizingResult", "area_for_target", "run_sizing", "sized_scenario_toml"]
 
@@ -118,7 +123,7 @@ class SizingResult:
 
 def run_sizing(
     out: str | Path,
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     *,
     scales: Sequence[float] = SCALES,
     target_pct: float = 50.0,
@@ -130,12 +135,18 @@ def run_sizing(
     workers: int | None = None,
     progress: bool = True,
 ) -> SizingResult:
-    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable); see above."""
+    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable); see above.
+
+    ``controllers``: names or variants (:mod:`finroll.variants`); the result is keyed by label.
+    """
     from finroll.io import atomic_write_text
     from finroll.studies.tuning import TuneSpec, run_tune
+    from finroll.variant_runs import as_variants
 
     out = Path(out)
-    best: dict[str, list[dict[str, Any] | None]] = {c: [] for c in controllers}
+    variants = as_variants(controllers)
+    labels = [v.name for v in variants]
+    best: dict[str, list[dict[str, Any] | None]] = {c: [] for c in labels}
     failed: list[str] = []
     for k in scales:
         path = out / "scenarios" / f"fins{k:g}.toml"
@@ -143,30 +154,34 @@ def run_sizing(
         atomic_write_text(
             path, sized_scenario_toml(k, duration_s=duration_s, transient_s=transient_s)
         )
-        spec = TuneSpec(str(path), tuple(controllers), seeds, held_out_seeds, points=points)
+        spec = TuneSpec(str(path), tuple(variants), seeds, held_out_seeds, points=points)
         result = run_tune(spec, out / f"fins{k:g}", workers=workers, progress=progress)
         failed += [f"x{k:g}: {line}" for line in result.failed]
-        for c in controllers:
+        for c in labels:
             best[c].append(result.data["controllers"][c]["best"])
     area = {
         c: area_for_target(
             list(scales), [b["roll_reduction_pct"] if b else None for b in best[c]], target_pct
         )
-        for c in controllers
+        for c in labels
     }
     return SizingResult(tuple(scales), best, area, target_pct, failed)
 
 
+def _se(point: dict[str, Any]) -> float:
+    se = point.get("roll_reduction_se_pct")
+    return float("nan") if se is None else float(se)
+
+
 def format_table(result: SizingResult) -> str:
-    """Markdown: best roll reduction [%] (held-out mean +- spread, at RMS fin) per scale."""
+    """Markdown: best roll reduction [%] (held-out mean ± SE over seeds, at RMS fin) per scale."""
     head = ["controller", *(f"x{k:g}" for k in result.scales), f"area for {result.target_pct:g} %"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for c, points in result.best.items():
         cells = [
             "-"
             if b is None
-            else f"{b['roll_reduction_pct']:.1f} +- {b['roll_reduction_std_pct']:.1f} "
-            f"({b['rms_fin_deg']:.1f} deg)"
+            else f"{b['roll_reduction_pct']:.1f} ± {_se(b):.1f} ({b['rms_fin_deg']:.1f} deg)"
             for b in points
         ]
         a = result.area[c]
@@ -180,10 +195,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """The tool: run the study, print the table, write ``OUT/sizing.json``."""
     from finroll.errors import FinrollError
     from finroll.io import atomic_write_text, dumps_strict
+    from finroll.variants import parse_variants
 
     p = argparse.ArgumentParser(prog="python -m finroll.studies.fin_sizing")
     p.add_argument("--out", required=True)
-    p.add_argument("--controllers", default="lqr,mpc-qp,pid")
+    p.add_argument("--controllers", default="lqr,mpc-qp,pid", help="names or variants")
     p.add_argument("--scales", default=",".join(f"{k:g}" for k in SCALES))
     p.add_argument("--target", type=float, default=50.0, help="roll reduction target [%%]")
     p.add_argument("--duration", type=float, default=1200.0, help="simulated time per run [s]")
@@ -193,7 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         result = run_sizing(
             args.out,
-            [c.strip() for c in args.controllers.split(",") if c.strip()],
+            parse_variants(args.controllers),
             scales=[float(k) for k in args.scales.split(",")],
             target_pct=args.target,
             duration_s=args.duration,

@@ -50,7 +50,7 @@ _AXES = {
     "uncertainty",
 }
 _UNCERTAINTY = {"samples", "seed", "include_nominal", *TRUTH_FIELDS}
-_ENTRY = {"controller", "options"}
+_ENTRY = {"controller", "options", "estimator"}
 
 
 @dataclass(frozen=True)
@@ -67,11 +67,14 @@ class ControllerEntry:
         ``(problem, **options)`` (importable on every worker).
     options : tuple of (str, value)
         Controller options, sorted by name (JSON-ready TOML values).
+    estimator : str or None
+        Registered estimator of this entry's runs; None: the base scenario's ``[estimator]``.
     """
 
     label: str
     controller: str
     options: tuple[tuple[str, Any], ...] = ()
+    estimator: str | None = None
 
 
 @dataclass(frozen=True)
@@ -267,8 +270,23 @@ def _controllers(axes: Mapping[str, Any], tables: Any) -> tuple[ControllerEntry,
         if not isinstance(options, Mapping):
             raise ScenarioError(f"{path}.options: expected a table, got {check.short(options)}")
         items = ((k, check.json_ready(v, f"{path}.options.{k}")) for k, v in options.items())
-        entries.append(ControllerEntry(label, name, tuple(sorted(items))))
+        estimator = _estimator(table.get("estimator"), f"{path}.estimator")
+        entries.append(ControllerEntry(label, name, tuple(sorted(items)), estimator))
     return tuple(entries)
+
+
+def _estimator(value: Any, path: str) -> str | None:
+    """A registered estimator name, or None when the entry names none."""
+    if value is None:
+        return None
+    from finroll.estimation.registry import check_estimator_name
+
+    try:
+        return check_estimator_name(check.string(value, path))
+    except ScenarioError:
+        raise
+    except FinrollError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
 
 
 def sweep_config_from_dict(

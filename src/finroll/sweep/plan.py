@@ -199,6 +199,8 @@ def plan_runs(cfg: SweepConfig) -> list[Run]:
                 "labels": common,
                 "controller": entry.controller,
                 "options": dict(entry.options),
+                # only when set: the keys of entries without one stay what they were
+                **({"estimator": entry.estimator} if entry.estimator is not None else {}),
             }
             key = f"{entry.label}-{_digest(material)}"
             labels = {

@@ -144,8 +144,8 @@ def _request(run: Run) -> RunRequest:
             cls, problem, **with_scenario_weights(cls, dict(entry.options), weights)
         )
 
-    plain_passive = entry.controller == REFERENCE and not entry.options
-    return RunRequest(entry.label, build, is_reference=plain_passive)
+    plain_passive = entry.controller == REFERENCE and not entry.options and not entry.estimator
+    return RunRequest(entry.label, build, is_reference=plain_passive, estimator=entry.estimator)
 
 
 def execute_task(

@@ -18,10 +18,14 @@ import numpy as np
 
 __all__ = [
     "FRONT_METRICS",
+    "SEED_METRICS",
+    "SE_KEYS",
     "at_effort",
     "best_point",
     "budget_point",
+    "dominating",
     "pareto_front",
+    "seeds_at_effort",
     "summarize_point",
 ]
 
@@ -35,16 +39,31 @@ FRONT_METRICS = (
 )
 
 
+#: Per-seed values a point keeps (for paired differences between fronts), and the keys of
+#: their standard errors over seeds.
+SEED_METRICS = ("roll_reduction_pct", "rms_roll_reduction_pct", "rms_fin_deg")
+SE_KEYS = {
+    "roll_reduction_pct": "roll_reduction_se_pct",
+    "rms_roll_reduction_pct": "rms_roll_reduction_se_pct",
+    "rms_fin_deg": "rms_fin_se_deg",
+}
+
+
 def summarize_point(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Mean and spread over the seeds of one point's rows (all ``ok``).
+    """Mean, spread and standard error over the seeds of one point's rows (all ``ok``).
 
     Returns
     -------
     dict
-        Every :data:`FRONT_METRICS` entry as the mean over the rows, and
-        ``roll_reduction_std_pct`` / ``rms_fin_std_deg`` (sample standard deviation, ddof
-        1; 0 for one row) and ``seeds`` (the number of rows).
+        Every :data:`FRONT_METRICS` entry and ``rms_roll_reduction_pct`` as the mean over the
+        rows; ``roll_reduction_std_pct`` / ``rms_fin_std_deg`` (sample standard deviation,
+        ddof 1; 0 for one row); the standard errors of the mean of :data:`SEED_METRICS`
+        (:data:`SE_KEYS`, :func:`finroll.statistics.mean_se`; None for one row); ``seeds``
+        (the number of rows) and ``per_seed`` (seed as text -> the :data:`SEED_METRICS` of
+        that seed's run; rows without a seed column are numbered).
     """
+    from finroll.statistics import mean_se
+
     out: dict[str, Any] = {}
     for key in FRONT_METRICS:
         out[key] = float(np.mean([float(r[key]) for r in rows]))
@@ -54,7 +73,15 @@ def summarize_point(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     ):
         values = [float(r[key]) for r in rows]
         out[name] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    have = [k for k in SEED_METRICS if all(k in r for r in rows)]
+    for key in have:
+        stats = mean_se([float(r[key]) for r in rows])
+        out.setdefault(key, stats.mean)
+        out[SE_KEYS[key]] = stats.se if math.isfinite(stats.se) else None
     out["seeds"] = len(rows)
+    out["per_seed"] = {
+        str(r.get("seed", i)): {k: float(r[k]) for k in have} for i, r in enumerate(rows)
+    }
     return out
 
 
@@ -101,3 +128,35 @@ def at_effort(front: Sequence[Mapping[str, Any]], rms_fin_deg: float) -> float |
     if not fin[0] <= rms_fin_deg <= fin[-1]:
         return None
     return float(np.interp(rms_fin_deg, fin, rr))
+
+
+def dominating(front: Sequence[Mapping[str, Any]], point: Mapping[str, Any]) -> dict | None:
+    """The front point that beats a dropped ``point``: of those with less or equal RMS fin
+    angle, the one of largest roll reduction (None when there is none)."""
+    within = [q for q in front if q["rms_fin_deg"] <= point["rms_fin_deg"]]
+    return best_point(within)
+
+
+def seeds_at_effort(
+    front: Sequence[Mapping[str, Any]], rms_fin_deg: float, key: str = "roll_reduction_pct"
+) -> dict[str, float] | None:
+    """Per seed, ``key`` at the RMS fin angle ``rms_fin_deg`` [deg], read off the front.
+
+    The interpolation of :func:`at_effort` (its weights from the points' mean RMS fin
+    angles) applied to each seed's values, so that its mean over seeds is
+    :func:`at_effort`'s value; None outside the front's range or where the points do not
+    carry ``per_seed`` values of the same seeds.
+    """
+    if not front or not all("per_seed" in p for p in front):
+        return None
+    fin = [p["rms_fin_deg"] for p in front]
+    if not fin[0] <= rms_fin_deg <= fin[-1]:
+        return None
+    i = max(0, min(int(np.searchsorted(fin, rms_fin_deg, side="right")) - 1, len(front) - 2))
+    lo, hi = front[i], front[min(i + 1, len(front) - 1)]
+    span = hi["rms_fin_deg"] - lo["rms_fin_deg"]
+    w = 0.0 if span <= 0 else (rms_fin_deg - lo["rms_fin_deg"]) / span
+    seeds = lo["per_seed"].keys()
+    if set(seeds) != set(hi["per_seed"]) or any(key not in lo["per_seed"][s] for s in seeds):
+        return None
+    return {s: (1.0 - w) * lo["per_seed"][s][key] + w * hi["per_seed"][s][key] for s in seeds}

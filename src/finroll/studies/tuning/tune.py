@@ -18,6 +18,7 @@ grid of one scenario spreads over the workers, slowest controllers first.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,15 +30,21 @@ from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.authority import regular_sea_bound_pct
 from finroll.studies.tuning.fronts import (
     FRONT_METRICS,
+    SE_KEYS,
     best_point,
     budget_point,
+    dominating,
     pareto_front,
     summarize_point,
 )
-from finroll.studies.tuning.knobs import knob_for
+from finroll.studies.tuning.knobs import EffortKnob, knob_for
 from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
+from finroll.variants import Variant, check_unique, parse_variant
 
-__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "run_tune"]
+#: What a sweep entry of a tune is built from: (controller, options, estimator).
+Entry = tuple[str, dict[str, Any], str | None]
+
+__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "run_tune", "tune_variants"]
 
 #: The folders of the two campaigns inside ``OUT`` (kept when the report is rewritten).
 CAMPAIGNS = ("train", "heldout")
@@ -62,8 +69,10 @@ class TuneSpec:
     ----------
     scenario : str
         Shipped scenario name or TOML path.
-    controllers : tuple of str
-        Registry names with an effort knob.
+    controllers : tuple of str or Variant
+        Controllers with an effort knob: registry names or :class:`~finroll.variants.Variant`
+        entries (``"label=name[option=value;estimator=kalman]"`` text is read as one), whose
+        options and estimator are held fixed while the knob is swept.
     seeds : tuple of int, optional
         Training wave seeds (irregular seas only); None: 1, 2, 3.
     held_out_seeds : tuple of int, optional
@@ -74,16 +83,19 @@ class TuneSpec:
         Override the scenario's run length and transient [s] (short looks, tests).
     points : int, optional
         Thin every knob grid to this many points (evenly over its range).
+    estimator : str, optional
+        The estimator of every entry that names none (None: the scenario's).
     """
 
     scenario: str
-    controllers: tuple[str, ...]
+    controllers: tuple[str | Variant, ...]
     seeds: tuple[int, ...] | None = None
     held_out_seeds: tuple[int, ...] | None = None
     budget_rms_fin_deg: float | None = None
     duration_s: float | None = None
     transient_s: float | None = None
     points: int | None = None
+    estimator: str | None = None
 
 
 @dataclass
@@ -93,14 +105,20 @@ class TuneResult:
     Attributes
     ----------
     data : dict
-        The JSON document: ``scenario``, ``authority_bound_pct`` and per controller
-        ``front``, ``best``, ``at_budget``.
+        The JSON document: ``scenario``, ``authority_bound_pct`` and per entry (by label)
+        ``controller``, ``estimator``, ``options`` (held fixed), ``knob``, ``front``, ``best``,
+        ``at_budget``.
     tuned : dict of str to dict
-        Controller name -> the options of its chosen point (``tuned.toml``).
+        Label -> the table of its chosen point in ``tuned.toml``: ``controller`` (when the
+        label is not the controller's name), ``estimator`` (when set) and the options.
     failed : list of str
         One line per point that had a run not end ok (left out of the fronts).
     dropped : dict of str to list
-        Controller name -> the knob values the Pareto filter dropped (the knob overdrives).
+        Label -> the knob values the Pareto filter dropped.
+    dominated : dict of str to list
+        Label -> ``(knob value, dropped point, the front point that beats it)`` on the
+        training seeds (per-seed values included), for telling an overdriven knob from a tie
+        on a saturation plateau (:func:`finroll.report.paired.dropped_notes`).
     ran, stored : int
         Runs executed now, and reused from ``OUT``.
     """
@@ -109,6 +127,7 @@ class TuneResult:
     tuned: dict[str, dict[str, Any]]
     failed: list[str] = field(default_factory=list)
     dropped: dict[str, list[float]] = field(default_factory=dict)
+    dominated: dict[str, list[tuple[float, dict, dict | None]]] = field(default_factory=dict)
     ran: int = 0
     stored: int = 0
 
@@ -129,7 +148,7 @@ def _base(spec: TuneSpec) -> Scenario:
 
 
 def _config(
-    name: str, spec: TuneSpec, base: Scenario, entries: dict[str, tuple[str, dict]], seeds: Any
+    name: str, spec: TuneSpec, base: Scenario, entries: dict[str, Entry], seeds: Any
 ) -> SweepConfig:
     raw: dict[str, Any] = {
         "campaign": {
@@ -140,7 +159,8 @@ def _config(
         },
         "axes": {"controllers": list(entries)},
         "controllers": {
-            label: {"controller": ctrl, "options": opts} for label, (ctrl, opts) in entries.items()
+            label: {"controller": ctrl, "options": opts, **({"estimator": est} if est else {})}
+            for label, (ctrl, opts, est) in entries.items()
         },
     }
     if seeds is not None:
@@ -188,7 +208,7 @@ class _Evaluation:
 
     held: dict[str, dict[str, Any]]
     value_of: dict[str, tuple[str, float]]
-    entries: dict[str, tuple[str, dict]]
+    entries: dict[str, Entry]
     evaluated_on: str
     bound: float | None
 
@@ -201,6 +221,7 @@ class _Evaluation:
         return {
             "params": {knob: self.value_of[p["label"]][1]},
             **{k: h[k] for k in FRONT_METRICS},
+            **_seed_figures(h),
             "roll_reduction_std_pct": h["roll_reduction_std_pct"],
             "rms_fin_std_deg": h["rms_fin_std_deg"],
             "seeds": h["seeds"],
@@ -209,6 +230,46 @@ class _Evaluation:
             "training": {k: p[k] for k in (*FRONT_METRICS, "roll_reduction_std_pct", "seeds")},
             "options": self.entries[p["label"]][1],
         }
+
+
+def _seed_figures(h: dict[str, Any]) -> dict[str, Any]:
+    """The RMS-based roll reduction, the standard errors and the per-seed values of a point."""
+    keys = ("rms_roll_reduction_pct", *SE_KEYS.values(), "per_seed")
+    return {k: h[k] for k in keys if k in h}
+
+
+def tune_variants(spec: TuneSpec) -> list[Variant]:
+    """The entries of ``spec`` as variants (``spec.estimator`` where one names none), checked:
+    labels distinct, each with an effort knob that its options leave free."""
+    out = []
+    for c in spec.controllers:
+        v = c if isinstance(c, Variant) else parse_variant(c, "--controllers")
+        knob = knob_for(v.controller)
+        if knob.name in v.options_dict:
+            raise FinrollError(
+                f"--controllers: {v.name!r} sets {knob.name}, the effort knob finroll tune "
+                "sweeps: leave it out"
+            )
+        if v.estimator is None and spec.estimator is not None:
+            v = dataclasses.replace(v, estimator=spec.estimator, label=v.name)
+        out.append(v)
+    check_unique(out)
+    return out
+
+
+def _knob_options(knob: EffortKnob, variant: Variant, value: float) -> dict[str, Any]:
+    """The knob's base, the variant's own options over it, the knob's value last."""
+    return {**dict(knob.fixed), **variant.options_dict, knob.name: value}
+
+
+def _tuned_table(variant: Variant, options: dict[str, Any]) -> dict[str, Any]:
+    """The ``tuned.toml`` table of a chosen point (:mod:`finroll.tuned`)."""
+    head: dict[str, Any] = {}
+    if variant.name != variant.controller:
+        head["controller"] = variant.controller
+    if variant.estimator is not None:
+        head["estimator"] = variant.estimator
+    return {**head, **options}
 
 
 def run_tune(
@@ -251,17 +312,20 @@ def run_tune(
         )
     train_seeds, held_seeds = _seeds(spec) if irregular else (None, None)
     resolved = base.resolve()
-    order = sorted(spec.controllers, key=lambda n: (*SLOWEST_FIRST, n).index(n))
-    knobs = {name: knob_for(name) for name in spec.controllers}
-    entries: dict[str, tuple[str, dict]] = {}
+    variants = {v.name: v for v in tune_variants(spec)}
+    slow = (*SLOWEST_FIRST, *(v.controller for v in variants.values()))
+    order = sorted(variants.values(), key=lambda v: (slow.index(v.controller), v.estimator is None))
+    knobs = {name: knob_for(v.controller) for name, v in variants.items()}
+    entries: dict[str, Entry] = {}
     value_of: dict[str, tuple[str, float]] = {}
-    for name in order:
-        knob = knobs[name]
+    for variant in order:
+        name, knob = variant.name, knobs[variant.name]
         grid = knob.grid(irregular, spec.points)
         more_first = sorted(grid, reverse=knob.more_effort == "larger")  # saturated runs cost most
         for v in more_first:
             label = _label(name, knob.name, v)
-            entries[label] = (name, knob.options(v))
+            options = _knob_options(knob, variant, v)
+            entries[label] = (variant.controller, options, variant.estimator)
             value_of[label] = (name, v)
     run = {"workers": workers, "scheduler": scheduler, "progress": progress}
     result = TuneResult(data={}, tuned={})
@@ -269,13 +333,19 @@ def run_tune(
     train = _points(_campaign(train_cfg, out / CAMPAIGNS[0], run, result), result.failed)
 
     fronts: dict[str, list[dict[str, Any]]] = {}
-    for name in spec.controllers:
-        pts = [{"label": label, **p} for label, p in train.items() if value_of[label][0] == name]
+    for name in variants:
+        pts = [
+            {"label": label, "value": value_of[label][1], **p}
+            for label, p in train.items()
+            if value_of[label][0] == name
+        ]
         fronts[name] = pareto_front(pts)
         kept = {p["label"] for p in fronts[name]}
-        result.dropped[name] = sorted(
-            value_of[p["label"]][1] for p in pts if p["label"] not in kept
-        )
+        gone = sorted((p for p in pts if p["label"] not in kept), key=lambda p: p["rms_fin_deg"])
+        result.dropped[name] = sorted(value_of[p["label"]][1] for p in gone)
+        result.dominated[name] = [
+            (value_of[p["label"]][1], p, dominating(fronts[name], p)) for p in gone
+        ]
 
     held = train
     if irregular:
@@ -291,11 +361,15 @@ def run_tune(
     bound = regular_sea_bound_pct(resolved)
     ctx = _Evaluation(held, value_of, entries, evaluated_on, bound)
     controllers: dict[str, Any] = {}
-    for name in spec.controllers:
+    for name, variant in variants.items():
         knob_name = knobs[name].name
         evaluated = [ctx.point(p, knob_name) for p in fronts[name]]
         front = sorted(
-            ({"params": e["params"], **{k: e[k] for k in FRONT_METRICS}} for e in evaluated if e),
+            (
+                {"params": e["params"], **{k: e[k] for k in FRONT_METRICS}, **_seed_figures(e)}
+                for e in evaluated
+                if e
+            ),
             key=lambda e: e["rms_fin_deg"],
         )
         best = ctx.point(best_point(fronts[name]), knob_name)
@@ -306,8 +380,16 @@ def run_tune(
                 at_budget["budget_rms_fin_deg"] = spec.budget_rms_fin_deg
         chosen = at_budget if spec.budget_rms_fin_deg is not None else best
         if chosen is not None:
-            result.tuned[name] = dict(chosen["options"])
-        controllers[name] = {"front": front, "best": best, "at_budget": at_budget}
+            result.tuned[name] = _tuned_table(variant, dict(chosen["options"]))
+        controllers[name] = {
+            "controller": variant.controller,
+            "estimator": variant.estimator,
+            "options": {**dict(knobs[name].fixed), **variant.options_dict},
+            "knob": knob_name,
+            "front": front,
+            "best": best,
+            "at_budget": at_budget,
+        }
     result.data = {
         "scenario": base.name,
         "authority_bound_pct": bound,
