@@ -64,7 +64,9 @@ __all__ = [
     "WEIGHT_CHOICES",
     "has_weights",
     "load_tuned",
+    "resolve_tuned",
     "run_options",
+    "shipped_tuned",
     "table_options",
     "tuned_variants",
     "with_scenario_weights",
@@ -186,3 +188,32 @@ def with_scenario_weights(
     if weights is not None and "weights" not in options and has_weights(controller):
         options["weights"] = weights
     return options
+
+
+def shipped_tuned() -> list[str]:
+    """The scenarios finroll ships a ``tuned.toml`` for (``finroll/scenarios/tuned/``)."""
+    from importlib import resources
+
+    folder = resources.files("finroll") / "scenarios" / "tuned"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def resolve_tuned(name_or_path: str | Path) -> Path:
+    """A ``--tuned`` value: a file, or the name of a shipped scenario's tuned configuration.
+
+    Raises
+    ------
+    UnknownNameError
+        For a value that is neither a file nor a shipped name (the shipped names listed).
+    """
+    from importlib import resources
+
+    from finroll.errors import UnknownNameError
+
+    path = Path(name_or_path)
+    if path.is_file() or str(name_or_path).endswith(".toml") or "/" in str(name_or_path):
+        return path
+    if str(name_or_path) not in shipped_tuned():
+        raise UnknownNameError("shipped tuned configuration", str(name_or_path), shipped_tuned())
+    folder = resources.files("finroll") / "scenarios" / "tuned"
+    return Path(str(folder / f"{name_or_path}.toml"))

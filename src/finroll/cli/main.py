@@ -14,6 +14,7 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -21,20 +22,25 @@ from finroll import __version__
 from finroll.cli.checks import (
     LazyChoices,
     OneLineParser,
+    add_variant_options,
     check_output_dir,
     check_output_file,
     controller_list,
-    figures_option,
-    memory_option,
     one_line,
     positive_int,
     weights_option,
 )
+from finroll.cli.compare import (
+    add_compare_command,
+    add_run_command,
+    add_tuned_option,
+    prepare_variants,
+)
 from finroll.cli.estimators import add_estimators_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
-from finroll.progress import step_reporter
 from finroll.tuned import run_options
+from finroll.variants import parse_variant
 
 __all__ = ["main"]
 
@@ -108,59 +114,6 @@ def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = 
     return sc if estimator is None else sc.replace(estimator_name=estimator)
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    """Run one controller on one scenario; print or write its metrics and timing as JSON."""
-    from finroll.simulation.comparison import run_comparison
-
-    sc = _prepare(args.scenario, [args.controller], args.estimator)
-    check_output_file(args.json or "-", "--json")
-    if args.plot:
-        check_output_file(args.plot, "--plot", stdout=False)
-    comparison = run_comparison(
-        sc, [args.controller], progress=step_reporter(), memory_limit_gb=args.max_memory_gb
-    )
-    run = comparison.runs[args.controller]
-    payload = {"scenario": comparison.scenario.name, **run.to_dict()}
-    _write_json(payload, args.json or "-")
-    if args.plot and run.result is not None:
-        _write_roll_plot(comparison, args.controller, args.plot)
-    _say("run", comparison.problems())
-    return 0 if comparison.ok else 1
-
-
-def _write_roll_plot(comparison: Any, name: str, path: str) -> None:
-    import io
-
-    from finroll.io import atomic_write_bytes
-    from finroll.report.figures import plot_series
-
-    fig = plot_series({"passive": comparison.reference, name: comparison.runs[name].result}, "roll")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    atomic_write_bytes(Path(path), buf.getvalue())
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    """Run several controllers on one scenario and write the comparison report."""
-    from finroll.report.comparison import write_comparison_report
-    from finroll.simulation.comparison import run_comparison
-
-    sc, fronts = _prepare(args.scenario, args.controllers, args.estimator), fronts_of(args)
-    options = run_options(args.weights, args.controllers)
-    check_output_dir(args.out)
-    comparison = run_comparison(
-        sc,
-        args.controllers,
-        options=options,
-        progress=step_reporter(),
-        memory_limit_gb=args.max_memory_gb,
-    )
-    written = write_comparison_report(comparison, args.out, fronts, args.figures)
-    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
-    _say("compare", comparison.problems())
-    return 0 if comparison.ok else 1
-
-
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time every controller interleaved in one process; print the table and the targets."""
     from finroll.cli.bench_print import print_table, print_targets
@@ -219,23 +172,29 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
-    from finroll.controllers.registry import REGISTRY, spec
+    from finroll.controllers.registry import REGISTRY
     from finroll.report.at_sea import write_studies_report
     from finroll.studies.at_sea import run_studies
 
-    names, fronts = args.controllers or list(REGISTRY), fronts_of(args)
-    for name in names:
-        spec(name)
+    if not args.controllers and not args.tuned:
+        args.controllers = [parse_variant(n) for n in REGISTRY]
+    variants, fronts = prepare_variants(args), fronts_of(args)
+    if args.estimator is not None:  # the probe of the cost runs each variant as it will run
+        variants = [
+            v if v.estimator else replace(v, estimator=args.estimator, label=v.name)
+            for v in variants
+        ]
+    names = [v.name for v in variants]
     options = run_options(args.weights, names)
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost
 
     kw = {"seeds": args.seeds, "duration": args.duration, "samples": args.samples}
-    cost = studies_cost(names, args.studies, workers=args.workers, **kw)
+    cost = studies_cost(variants, args.studies, workers=args.workers, **kw)
     print(f"finroll at-sea: {cost.line()}", flush=True)  # before hours of runs
     tables = run_studies(
         args.out,
-        names,
+        variants,
         options=options,
         seeds=args.seeds,
         duration=args.duration,
@@ -289,13 +248,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("name", nargs="?", help="a registered controller: list its options")
     p.set_defaults(func=cmd_controllers)
 
-    p = sub.add_parser("run", help="run one controller on one scenario")
-    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
-    p.add_argument("--controller", required=True, help="registered controller name")
-    p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
-    p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
-    memory_option(p)
-    p.set_defaults(func=cmd_run)
+    add_run_command(sub, _write_json)
 
     p = sub.add_parser("reproduce", help="reproduce the paper, as printed and consistently")
     p.add_argument("--out", default="reproduce-report", metavar="DIR", help="output folder")
@@ -317,12 +270,8 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("at-sea", help="irregular seas, robustness and fin sizing studies")
     p.add_argument("--out", default="at-sea-report", metavar="DIR", help="output folder")
-    p.add_argument(
-        "--controllers",
-        type=controller_list,
-        default=None,
-        help="comma-separated names (default: all registered)",
-    )
+    add_variant_options(p)
+    add_tuned_option(p)
     p.add_argument(
         "--studies",
         type=_study_list,
@@ -344,20 +293,7 @@ def _parser() -> argparse.ArgumentParser:
     add_sweep_command(sub)
     add_tune_command(sub)
 
-    p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
-    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
-    p.add_argument(
-        "--controllers",
-        required=True,
-        type=controller_list,
-        help="comma-separated controller names, e.g. passive,pid,lqr",
-    )
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    memory_option(p)
-    weights_option(p)
-    add_fronts_option(p)
-    figures_option(p)
-    p.set_defaults(func=cmd_compare)
+    add_compare_command(sub)
     add_estimators_command(sub)  # also --estimator on run, compare and at-sea
 
     return parser

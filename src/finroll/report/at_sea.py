@@ -30,11 +30,46 @@ __all__ = ["studies_document", "write_studies_report"]
 _LIMIT = NORDFORSK["merchant"].rms_roll_deg
 
 
-def _pm(entry: dict[str, Any], col: str, digits: int = 3) -> str:
-    mean, std = entry[f"{col}_mean"], entry[f"{col}_std"]
+def _pm(entry: dict[str, Any], col: str, digits: int = 3, spread: str = "std") -> str:
+    """``mean ± spread`` (``spread``: ``"std"`` over plants, ``"se"``, the standard error of
+    the mean, over seeds)."""
+    mean, std = entry[f"{col}_mean"], entry.get(f"{col}_{spread}", math.nan)
     if not math.isfinite(mean):
         return "–"
     return f"{mean:.{digits}g} ± {std:.2g}" if math.isfinite(std) else f"{mean:.{digits}g}"
+
+
+def _se(entry: dict[str, Any], col: str, digits: int = 3) -> str:
+    return _pm(entry, col, digits, "se")
+
+
+def _paired_table(doc: Document, paired: list[dict[str, Any]]) -> None:
+    """Each controller's roll reduction minus the first one's, paired over the seeds."""
+    if not paired:
+        return
+    from finroll.report.paired import SE_NOTE
+
+    ref = paired[0]["reference"]
+    doc.paragraph(
+        f"Paired over the wave seeds: each controller's roll reduction minus {ref}'s on the "
+        "same waves. " + SE_NOTE
+    )
+    word = {"a": "better", "b": "worse"}
+    doc.table(
+        ["sea state", "controller", f"minus {ref} [pct-pt]", "± SE", "seeds", "verdict"],
+        [
+            [
+                p["sea_state"],
+                p["controller"],
+                p["mean"],
+                p["se"],
+                p["n"],
+                word.get(p["verdict"], p["verdict"]),
+            ]
+            for p in paired
+        ],
+        formats=[None, None, "+.2f", ".2f", "d", None],
+    )
 
 
 def _basis(entry: dict[str, Any], record_s: float, unit: str = "seed") -> str:
@@ -103,8 +138,9 @@ def _at_sea(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
     doc.heading("At sea: irregular beam seas")
     doc.paragraph(
         "JONSWAP beam seas of WMO codes 4-7 (Bales 1983 mean Hs, most probable Tp), "
-        f"paper-consistent plant, 18 kn; mean ± standard deviation over {entries[0]['runs']} "
-        "wave seeds after the transient. Roll reduction is against passive fins on the same "
+        f"paper-consistent plant, 18 kn; mean ± standard error over {entries[0]['runs']} "
+        "wave seeds after the transient (std-based roll reduction, RMS-based beside it). "
+        "Roll reduction is against passive fins on the same "
         "waves. MSI: roll-induced motion sickness incidence at the deck edge, half the beam "
         f"({PAPER.beam / 2:.1f} m) off the centreline, 2 h exposure (O'Hanlon and McCauley "
         f"1974). NORDFORSK (1987) merchant ships: RMS roll <= {_LIMIT:g} deg, judged on the mean."
@@ -116,14 +152,15 @@ def _at_sea(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
             e["Hs_m"],
             e["controller"],
             _basis(e, settings["record_s"]),
-            _pm(e, "rms_roll_ss_deg"),
-            _pm(e, "roll_reduction_pct"),
-            _pm(e, "rms_fin_deg"),
-            _pm(e, "rms_fin_rate_deg_s"),
-            _pm(e, "time_at_angle_limit_pct"),
-            _pm(e, "time_at_rate_limit_pct"),
-            _pm(e, "stall_fraction"),
-            _pm(e, "msi_pct"),
+            _se(e, "rms_roll_ss_deg"),
+            _se(e, "roll_reduction_pct"),
+            _se(e, "rms_roll_reduction_pct"),
+            _se(e, "rms_fin_deg"),
+            _se(e, "rms_fin_rate_deg_s"),
+            _se(e, "time_at_angle_limit_pct"),
+            _se(e, "time_at_rate_limit_pct"),
+            _se(e, "stall_fraction"),
+            _se(e, "msi_pct"),
             "pass" if e["nordforsk_pass"] else "fail",
             e["failed"],
         ]
@@ -137,6 +174,7 @@ def _at_sea(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
             "statistics over",
             "RMS roll [deg]",
             "roll reduction [%]",
+            "RMS-based roll reduction [%]",
             "RMS fin [deg]",
             "RMS fin rate [deg/s]",
             "at fin limit [%]",
@@ -246,9 +284,9 @@ def _sizing(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
                 e["fin_scale"],
                 e["controller"],
                 _basis(e, settings["record_s"]),
-                _pm(e, "rms_roll_ss_deg"),
-                _pm(e, "roll_reduction_pct"),
-                _pm(e, "time_at_angle_limit_pct"),
+                _se(e, "rms_roll_ss_deg"),
+                _se(e, "roll_reduction_pct"),
+                _se(e, "time_at_angle_limit_pct"),
                 "pass" if e["nordforsk_pass"] else "fail",
             ]
             for e in entries
@@ -275,6 +313,7 @@ def studies_document(tables: dict[str, Any]) -> Document:
     settings = tables["settings"]
     if "at-sea" in tables:
         _at_sea(doc, tables["at-sea"], settings)
+        _paired_table(doc, tables.get("at-sea-paired", []))
     if "robustness" in tables:
         _robustness(doc, tables["robustness"], tables.get("robustness-samples", []), settings)
     if "sizing" in tables:
@@ -295,8 +334,9 @@ def write_studies_report(
     from finroll.report.equal_effort import add_equal_effort_section
 
     doc = studies_document(tables)
+    ran = {e["controller"] for e in tables.get("at-sea", [])}
     for source, data in fronts:
-        add_equal_effort_section(doc, data, source)
+        add_equal_effort_section(doc, data, source, ran)
     for name, entries in tables.items():
         if entries and isinstance(entries, list):
             doc.attach(f"{name}.csv", csv_text(entries))

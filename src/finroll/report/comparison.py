@@ -39,6 +39,8 @@ SUMMARY_COLUMNS = [
     ("rms_roll_deg", "RMS roll [deg]"),
     ("rms_roll_ss_deg", "RMS roll after transient [deg]"),
     ("roll_reduction_pct", "roll reduction [%]"),
+    ("rms_roll_reduction_pct", "RMS-based roll reduction [%]"),
+    ("rms_fin_deg", "RMS fin [deg]"),
     ("max_fin_deg", "max fin [deg]"),
     ("time_at_angle_limit_pct", "at fin limit [%]"),
     ("time_at_rate_limit_pct", "at rate limit [%]"),
@@ -116,6 +118,17 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
     }
 
 
+def _estimators(comparison: Comparison) -> str:
+    """The scenario's estimator, and each run's where it differs (a variant's)."""
+    own = comparison.scenario.estimator.estimator_name
+    other = [
+        f"{n}: {r.result.estimator}"
+        for n, r in comparison.runs.items()
+        if r.result is not None and r.result.estimator != own
+    ]
+    return own + (f" (given per controller: {', '.join(other)})" if other else "")
+
+
 def comparison_document(
     comparison: Comparison, title: str | None = None, figure_format: FigureFormat = "png"
 ) -> Document:
@@ -125,8 +138,9 @@ def comparison_document(
     doc.paragraph(
         f"{sc.description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
         f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
-        "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves. "
-        f"Estimator: {sc.estimator.estimator_name}; sensors: "
+        "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves (the "
+        "mean roll, a list, removed); the RMS-based one is 100 (1 - rms / rms_passive). "
+        f"Estimator: {_estimators(comparison)}; sensors: "
         f"{'as in [sensors]' if sc.sensors is not None else 'perfect'}; command delay: "
         f"{sc.controller.command_delay}."
     )
@@ -248,19 +262,26 @@ def write_comparison_report(
     out_dir: str | Path,
     fronts: Sequence[tuple[str, dict]] = (),
     figure_format: FigureFormat = "png",
+    over_seeds: Sequence[Comparison] = (),
 ) -> list[Path]:
     """Write the report, its data files and its figures into ``out_dir`` (atomically).
 
     ``fronts``: ``(source, tune JSON)`` pairs (:func:`finroll.report.equal_effort.load_fronts`),
-    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``.
+    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``;
+    ``over_seeds``: the same comparison on each wave seed (``comparison`` first): the
+    section "Over wave seeds" (:mod:`finroll.report.seeds`) and every seed's rows in
+    ``metrics.csv``.
     """
     from finroll.report.equal_effort import add_equal_effort_section
+    from finroll.report.seeds import add_seeds_section
 
+    seeds = list(over_seeds) or [comparison]
     doc = comparison_document(comparison, figure_format=figure_format)
+    add_seeds_section(doc, seeds)
     _authority_section(doc, comparison)
     for source, data in fronts:
-        add_equal_effort_section(doc, data, source)
-    doc.attach("metrics.csv", metrics_csv(comparison))
+        add_equal_effort_section(doc, data, source, comparison.runs)
+    doc.attach("metrics.csv", csv_text([row for c in seeds for row in c.rows()]))
     doc.attach(*timeseries_table(comparison))
     doc.attach("results.json", dumps_strict(results_json(comparison), indent=2) + "\n")
     return doc.write(out_dir)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -87,21 +88,35 @@ def equal_effort_rows(
     return rows
 
 
-def add_equal_effort_section(doc: Any, data: dict[str, Any], source: str) -> None:
+def add_equal_effort_section(
+    doc: Any, data: dict[str, Any], source: str, ran: Iterable[str] | None = None
+) -> None:
     """Add the heading, the table and what it means to a report
-    :class:`~finroll.report.document.Document`."""
+    :class:`~finroll.report.document.Document`.
+
+    ``ran``: the labels of the runs the report itself made; each row says whether its
+    controller is one of them or only read from the fronts file.
+    """
+    from finroll.report.paired import add_paired_section
+
     bound = data.get("authority_bound_pct")
+    here = set(ran or ())
     doc.heading("Equal fin effort")
     doc.paragraph(
-        f"Each controller's roll reduction read off its front (finroll tune on "
-        f"{data['scenario']}, {source}) at the same RMS fin angle, by linear interpolation "
-        "between front points; a dash where the front does not reach that effort. "
+        f"Every row of this table is read from the fronts file {source} (finroll tune on "
+        f"{data['scenario']}, held-out seeds), not from the runs above: each controller's "
+        "roll reduction read off its front at the same RMS fin angle, by linear "
+        "interpolation between front points; a dash where the front does not reach that "
+        "effort. The last column says whether this report also ran that controller. "
         + (
             f"Share: its best against the fin-authority bound {bound:.3g} %."
             if bound
             else "No share: the fin-authority bound is defined for a regular wave only."
         )
     )
+    rows = equal_effort_rows(data)
+    for row in rows:
+        row.append(f"fronts file {source}" + ("; also run here" if row[0] in here else ""))
     doc.table(
         [
             "controller",
@@ -109,6 +124,8 @@ def add_equal_effort_section(doc: Any, data: dict[str, Any], source: str) -> Non
             "best roll reduction [%]",
             "at RMS fin [deg]",
             "share of the bound [%]",
+            "row from",
         ],
-        equal_effort_rows(data),
+        rows,
     )
+    add_paired_section(doc, data, EQUAL_EFFORT_DEG)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from finroll.statistics import WIN_SE, paired_difference
-from finroll.studies.tuning.fronts import seeds_at_effort
+from finroll.studies.tuning.fronts import at_effort, seeds_at_effort
 
 __all__ = [
     "SE_NOTE",
@@ -90,7 +90,9 @@ def equal_effort_pairs(
     for name, entry in entries.items():
         mine = seeds_at_effort(entry["front"], effort_deg)
         if mine is None:
-            rows.append([name, None, None, None, None, "front does not reach it"])
+            reached = at_effort(entry["front"], effort_deg) is not None
+            why = "no per-seed values in the file" if reached else "front does not reach it"
+            rows.append([name, None, None, None, None, why])
             continue
         stats = mean_se(list(mine.values()))
         se = stats.se if stats.n > 1 else None
@@ -108,7 +110,8 @@ def add_paired_section(
 ) -> None:
     """Per effort: each front's roll reduction ± SE and its paired difference to the first."""
     entries = list(data["controllers"])
-    if len(entries) < 2:
+    fronts = [e["front"] for e in data["controllers"].values()]
+    if len(entries) < 2 or not any(p.get("per_seed") for f in fronts for p in f):
         return
     doc.heading("Paired differences at equal fin effort")
     doc.paragraph(

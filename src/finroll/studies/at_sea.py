@@ -26,7 +26,7 @@ import math
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,11 +36,15 @@ from finroll.simulation.metrics import NORDFORSK
 from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
 from finroll.sweep.tables import as_float
 
+if TYPE_CHECKING:
+    from finroll.variants import Variant
+
 __all__ = [
     "BOUNDED_ROLL_DEG",
     "FIN_SCALES",
     "aggregate",
     "at_sea_config",
+    "paired_rows",
     "robustness_config",
     "run_studies",
     "sizing_configs",
@@ -55,6 +59,7 @@ FIN_SCALES = (1.0, 2.0, 4.0, 8.0)
 COLUMNS = (
     "rms_roll_ss_deg",
     "roll_reduction_pct",
+    "rms_roll_reduction_pct",
     "rms_fin_deg",
     "rms_fin_rate_deg_s",
     "time_at_angle_limit_pct",
@@ -65,27 +70,47 @@ COLUMNS = (
 )
 
 
+def _tables(
+    controllers: Sequence[str | Variant], options: Mapping[str, Mapping[str, Any]] | None
+) -> tuple[list[str], dict[str, dict[str, Any]]]:
+    """The labels and ``[controllers.LABEL]`` tables of names or variants; ``options`` per
+    label under each variant's own."""
+    from finroll.variant_runs import as_variants
+
+    labels, tables = [], {}
+    for v in as_variants(controllers):
+        table: dict[str, Any] = {"options": {**(options or {}).get(v.name, {}), **v.options_dict}}
+        if v.controller != v.name:
+            table["controller"] = v.controller
+        if v.estimator is not None:
+            table["estimator"] = v.estimator
+        labels.append(v.name)
+        if table["options"] or len(table) > 1:
+            tables[v.name] = table
+    return labels, tables
+
+
 def _config(
     name: str,
     base: str,
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     duration: float,
     transient: float,
     axes: dict[str, Any],
     options: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> SweepConfig:
     transient = min(transient, duration / 4)  # short runs (tests, quick looks) keep 3/4
-    tables = {n: {"options": dict(o)} for n, o in (options or {}).items() if n in controllers}
+    labels, tables = _tables(controllers, options)
     raw = {
         "campaign": {"name": name, "base": base, "duration_s": duration, "transient_s": transient},
-        "axes": {"controllers": list(controllers), **axes},
+        "axes": {"controllers": labels, **axes},
         "controllers": tables,
     }
     return sweep_config_from_dict(raw, source=f"<study {name}>")
 
 
 def at_sea_config(
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     sea_states: Sequence[int] = (4, 5, 6, 7),
     seeds: int = 5,
     duration: float = 1800.0,
@@ -98,7 +123,7 @@ def at_sea_config(
 
 
 def robustness_config(
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     samples: int = 12,
     half_width: float = 0.2,
     duration: float = 1800.0,
@@ -118,7 +143,7 @@ def robustness_config(
 
 
 def sizing_configs(
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     scales: Iterable[float] = FIN_SCALES,
     seeds: int = 3,
     duration: float = 1800.0,
@@ -153,7 +178,8 @@ def sizing_configs(
 
 
 def aggregate(rows: Iterable[dict[str, Any]], by: Sequence[str]) -> list[dict[str, Any]]:
-    """Mean and sample standard deviation of :data:`COLUMNS` over rows sharing ``by``.
+    """Mean, sample standard deviation and standard error of :data:`COLUMNS` over rows
+    sharing ``by`` (``COL_mean``, ``COL_std``, ``COL_se`` = std / sqrt(n), ``COL_max``).
 
     Failed rows are counted (``failed``) and left out of the statistics.
     """
@@ -170,6 +196,9 @@ def aggregate(rows: Iterable[dict[str, Any]], by: Sequence[str]) -> list[dict[st
             vals = vals[np.isfinite(vals)]
             entry[f"{col}_mean"] = float(vals.mean()) if vals.size else math.nan
             entry[f"{col}_std"] = float(vals.std(ddof=1)) if vals.size > 1 else math.nan
+            entry[f"{col}_se"] = (
+                entry[f"{col}_std"] / math.sqrt(vals.size) if vals.size else math.nan
+            )
             entry[f"{col}_max"] = float(vals.max()) if vals.size else math.nan
         entry["bounded"] = (
             bool(ok)
@@ -184,7 +213,7 @@ def aggregate(rows: Iterable[dict[str, Any]], by: Sequence[str]) -> list[dict[st
 
 def run_studies(
     out: str | Path,
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     *,
     seeds: int = 5,
     duration: float = 1800.0,
@@ -211,6 +240,8 @@ def run_studies(
     a folder the report could not replace (the current folder, one with other files) is
     refused before any run.
     """
+    from finroll.variant_runs import controller_label
+
     out, scales = Path(out), tuple(scales)
     recover_folder(out)
     todo = list(studies or ("at-sea", "robustness", "sizing"))
@@ -246,6 +277,8 @@ def run_studies(
         run_campaign(cfg, out / "at-sea", **kw)
         rows = read_results(out / "at-sea", cfg)
         tables["at-sea"] = aggregate(rows, ("sea_state", "Hs_m", "controller"))
+        ref = controller_label(controllers[0]) if controllers else None
+        tables["at-sea-paired"] = paired_rows(rows, ("sea_state",), ref)
     if "robustness" in configs:
         (cfg,) = configs["robustness"]
         run_campaign(cfg, out / "robustness", **kw)
@@ -270,7 +303,7 @@ def with_estimator(cfg: SweepConfig, estimator: str | None) -> SweepConfig:
 
 
 def study_configs(
-    controllers: Sequence[str],
+    controllers: Sequence[str | Variant],
     studies: Sequence[str] = ("at-sea", "robustness", "sizing"),
     *,
     seeds: int = 5,
@@ -312,3 +345,43 @@ def needed_scale(sizing: list[dict[str, Any]]) -> dict[str, float]:
         if entry["nordforsk_pass"] and math.isinf(best[name]):
             best[name] = entry["fin_scale"]
     return best
+
+
+def paired_rows(
+    rows: Iterable[dict[str, Any]],
+    by: Sequence[str],
+    reference: str | None = None,
+    key: str = "roll_reduction_pct",
+) -> list[dict[str, Any]]:
+    """Per group of ``by`` (e.g. the sea state) and controller: ``key`` minus the
+    ``reference`` controller's (default: the first seen), paired over the seeds both ran ok
+    (:func:`finroll.statistics.paired_difference`).
+
+    Returns entries ``{**by, "controller", "reference", "mean", "se", "n", "verdict"}``.
+    """
+    from finroll.statistics import paired_difference
+
+    groups: dict[tuple, dict[str, dict[int, float]]] = defaultdict(dict)
+    for row in rows:
+        value = as_float(row.get(key))
+        if row.get("status") != "ok" or not math.isfinite(value):
+            continue
+        group = groups[tuple(row[k] for k in by)]
+        group.setdefault(row["controller"], {})[int(row["seed"])] = value
+    out = []
+    for group_key, per in groups.items():
+        ref = reference if reference in per else next(iter(per))
+        for name in (n for n in per if n != ref):
+            d = paired_difference(per[name], per[ref])
+            out.append(
+                {
+                    **dict(zip(by, group_key, strict=True)),
+                    "controller": name,
+                    "reference": ref,
+                    "mean": d.mean,
+                    "se": d.se,
+                    "n": d.n,
+                    "verdict": d.verdict,
+                }
+            )
+    return out

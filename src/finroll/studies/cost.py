@@ -16,6 +16,7 @@ import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from finroll.controllers.registry import make_controller
 from finroll.scenario import load_scenario
@@ -68,7 +69,7 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def probe_cost(controllers: Sequence[str], probe_s: float = 30.0) -> dict[str, tuple[float, float]]:
+def probe_cost(controllers: Sequence[Any], probe_s: float = 30.0) -> dict[str, tuple[float, float]]:
     """Build time [s] and wall time per simulated second [s/s] of each controller (and
     passive) here, in ss6.
 
@@ -78,13 +79,17 @@ def probe_cost(controllers: Sequence[str], probe_s: float = 30.0) -> dict[str, t
     sc = load_scenario("ss6").replace(duration=probe_s, transient=0.0)
     resolved = sc.resolve()
     simulate(make_controller(REFERENCE, resolved.problem), resolved)
-    out = {}
-    for name in dict.fromkeys([REFERENCE, *controllers]):
+    from finroll.variant_runs import as_variants
+
+    out: dict[str, tuple[float, float]] = {}
+    for v in as_variants([REFERENCE, *controllers]):
+        if v.name in out:
+            continue
         start = time.perf_counter()
-        controller = make_controller(name, resolved.problem)
+        controller = make_controller(v.controller, resolved.problem, **v.options_dict)
         built = time.perf_counter()
-        simulate(controller, resolved)
-        out[name] = (built - start, (time.perf_counter() - built) / probe_s)
+        simulate(controller, resolved, estimator=v.estimator)
+        out[v.name] = (built - start, (time.perf_counter() - built) / probe_s)
     return out
 
 
@@ -99,7 +104,7 @@ def _workers(workers: int | None) -> int:
 
 def campaign_cost(
     configs: dict[str, list[SweepConfig]],
-    controllers: Sequence[str],
+    controllers: Sequence[Any],
     duration: float,
     workers: int | None = None,
     probe_s: float = 30.0,
@@ -107,7 +112,10 @@ def campaign_cost(
     """Count the runs of ``configs`` (study -> campaigns) and estimate their time here."""
     runs = {study: sum(count_runs(c) for c in cfgs) for study, cfgs in configs.items()}
     cost = probe_cost(controllers, min(probe_s, duration))
-    each = [*controllers, *([] if REFERENCE in controllers else [REFERENCE])]
+    from finroll.variant_runs import controller_label
+
+    labels = [controller_label(c) for c in controllers]
+    each = [*labels, *([] if REFERENCE in labels else [REFERENCE])]
     per_point = sum(cost[c][0] + cost[c][1] * duration for c in each)
     points = sum(runs.values()) / max(len(controllers), 1)
     n = _workers(workers)
@@ -115,7 +123,7 @@ def campaign_cost(
 
 
 def studies_cost(
-    controllers: Sequence[str],
+    controllers: Sequence[Any],
     studies: Sequence[str] | None = None,
     *,
     seeds: int = 5,

@@ -1,0 +1,203 @@
+"""``finroll run`` and ``finroll compare``: one run, or a comparison report, of variants.
+
+A controller entry is a name or a variant (:mod:`finroll.variants`,
+``LABEL=NAME[KEY=VALUE;...;estimator=NAME]``), with ``--set LABEL.OPTION=VALUE``; ``compare``
+also runs the tables of a ``tuned.toml`` (``--tuned FILE``, labelled ``LABEL@tuned``) and,
+on an irregular sea, the same comparison on several wave seeds (``--seeds 11-13``: means,
+standard errors and paired differences). Everything is checked before anything runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from finroll.cli.checks import (
+    UsageError,
+    add_variant_options,
+    check_output_dir,
+    check_output_file,
+    checked_variants,
+    figures_option,
+    memory_option,
+    one_line,
+    weights_option,
+)
+from finroll.errors import FinrollError
+
+__all__ = ["add_compare_command", "add_run_command", "add_tuned_option", "prepare_variants"]
+
+
+def add_tuned_option(p: argparse.ArgumentParser) -> None:
+    """``--tuned FILE``: run every table of a ``tuned.toml`` as a variant ``LABEL@tuned``."""
+    p.add_argument(
+        "--tuned",
+        metavar="FILE",
+        default=None,
+        help="a tuned.toml (finroll tune, or a shipped one, docs/tuning.md): run each of its "
+        "tables, labelled LABEL@tuned",
+    )
+
+
+def prepare_variants(args: argparse.Namespace) -> list[Any]:
+    """``--controllers`` with ``--set``, then the ``--tuned`` tables; all checked."""
+    from finroll.tuned import tuned_variants
+
+    tuned = []
+    if getattr(args, "tuned", None):
+        from finroll.tuned import resolve_tuned
+
+        tuned = tuned_variants(resolve_tuned(args.tuned))
+    variants = checked_variants([*(args.controllers or []), *tuned], args.set)
+    if not variants:
+        raise UsageError("--controllers: give at least one controller (or --tuned FILE)")
+    return variants
+
+
+def _prepare(scenario: str, variants: Sequence[Any], estimator: str | None) -> Any:
+    """Load the scenario (with ``--estimator``); check that a wave-predicting variant gets an
+    estimator with a wave model."""
+    from finroll.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    sc = sc if estimator is None else sc.replace(estimator_name=estimator)
+    for v in variants:
+        uses = v.options_dict.get("wave_estimate") is True
+        given = v.estimator or sc.estimator.estimator_name
+        if uses and given == "ideal":
+            raise UsageError(
+                f"--controllers {v.name!r}: wave_estimate = true needs an estimator with a "
+                "wave model (estimator=kalman or ekf in its brackets, or --estimator kalman)"
+            )
+    return sc
+
+
+def _say(command: str, lines: Sequence[str]) -> None:
+    for line in lines:
+        print(f"finroll {command}: {one_line(line)}", file=sys.stderr)
+
+
+def cmd_run(args: argparse.Namespace, write_json: Callable[[Any, str | None], None]) -> int:
+    """Run one controller entry on one scenario; print or write its metrics as JSON."""
+    from finroll.progress import step_reporter
+    from finroll.simulation.comparison import run_comparison
+    from finroll.variants import parse_variant
+
+    try:
+        entry = parse_variant(args.controller, "--controller")
+    except FinrollError as exc:
+        raise UsageError(str(exc)) from None
+    (variant,) = checked_variants([entry], args.set)
+    sc = _prepare(args.scenario, [variant], args.estimator)
+    check_output_file(args.json or "-", "--json")
+    if args.plot:
+        check_output_file(args.plot, "--plot", stdout=False)
+    comparison = run_comparison(
+        sc, [variant], progress=step_reporter(), memory_limit_gb=args.max_memory_gb
+    )
+    run = comparison.runs[variant.name]
+    payload = {"scenario": comparison.scenario.name, **run.to_dict()}
+    if variant.estimator is not None:
+        payload["estimator"] = variant.estimator
+    write_json(payload, args.json or "-")
+    if args.plot and run.result is not None:
+        _write_roll_plot(comparison, variant.name, args.plot)
+    _say("run", comparison.problems())
+    return 0 if comparison.ok else 1
+
+
+def _write_roll_plot(comparison: Any, name: str, path: str) -> None:
+    import io
+
+    from finroll.io import atomic_write_bytes
+    from finroll.report.figures import plot_series
+
+    fig = plot_series({"passive": comparison.reference, name: comparison.runs[name].result}, "roll")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    atomic_write_bytes(Path(path), buf.getvalue())
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Run several controller entries on one scenario (on each seed) and write the report."""
+    from finroll.cli.tune import fronts_of
+    from finroll.progress import step_reporter
+    from finroll.report.comparison import write_comparison_report
+    from finroll.simulation.comparison import run_comparison
+    from finroll.tuned import run_options
+
+    variants = prepare_variants(args)
+    sc, fronts = _prepare(args.scenario, variants, args.estimator), fronts_of(args)
+    options = run_options(args.weights, [v.name for v in variants])
+    if args.seeds and sc.sea.type != "spectrum":
+        raise UsageError(
+            f"--seeds: scenario {sc.name!r} has a {sc.sea.type!r} sea, not a spectrum: its "
+            "runs have no wave seeds"
+        )
+    check_output_dir(args.out)
+    scenarios = [sc.replace(seed=s) for s in args.seeds] if args.seeds else [sc]
+    comparisons = [
+        run_comparison(
+            one,
+            variants,
+            options=options,
+            progress=step_reporter(),
+            memory_limit_gb=args.max_memory_gb,
+        )
+        for one in scenarios
+    ]
+    written = write_comparison_report(comparisons[0], args.out, fronts, args.figures, comparisons)
+    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
+    for c in comparisons:
+        where = f"seed {c.scenario.sea.seed}: " if len(comparisons) > 1 else ""
+        _say("compare", [f"{where}{p}" for p in c.problems()])
+    return 0 if all(c.ok for c in comparisons) else 1
+
+
+def add_run_command(sub: Any, write_json: Callable[[Any, str | None], None]) -> None:
+    """Register ``run`` on the main parser's subparsers."""
+    p = sub.add_parser("run", help="run one controller on one scenario")
+    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
+    p.add_argument(
+        "--controller",
+        required=True,
+        metavar="ENTRY",
+        help="a controller or a variant [LABEL=]NAME[KEY=VALUE;...;estimator=NAME]",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="LABEL.OPTION=VALUE",
+        help="set one option of the controller (repeatable)",
+    )
+    p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
+    p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
+    memory_option(p)
+    p.set_defaults(func=lambda args: cmd_run(args, write_json))
+
+
+def add_compare_command(sub: Any) -> None:
+    """Register ``compare`` on the main parser's subparsers."""
+    from finroll.cli.tune import add_fronts_option, seed_list
+
+    p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
+    p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
+    add_variant_options(p)
+    add_tuned_option(p)
+    p.add_argument(
+        "--seeds",
+        type=seed_list,
+        default=None,
+        help="wave seeds (irregular seas): the comparison on each, with means, standard "
+        "errors and paired differences (default: the scenario's one seed)",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    memory_option(p)
+    weights_option(p)
+    add_fronts_option(p)
+    figures_option(p)
+    p.set_defaults(func=cmd_compare)
