@@ -35,6 +35,12 @@ def _toml_value(value: Any) -> str:
         return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table, e.g. weights = { Q = [...], R = 0.5 }
+        return (
+            "{ "
+            + ", ".join(f"{json.dumps(str(k))} = {_toml_value(v)}" for k, v in value.items())
+            + " }"
+        )
     raise ValueError(f"tuned.toml: cannot write {type(value).__name__} {value!r}")
 
 
