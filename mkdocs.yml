@@ -21,6 +21,7 @@ nav:
   - How finroll is built: architecture.md
   - Scenarios: scenarios.md
   - Weights and effort knobs: weights.md
+  - Controller variants: variants.md
   - Tuning at equal effort: tuning.md
   - Fin sizing: sizing.md
   - Sensors and estimation: estimation.md
