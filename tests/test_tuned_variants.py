@@ -160,3 +160,40 @@ def test_compare_refuses_seeds_on_a_regular_sea_and_a_wave_estimate_without_a_fi
     assert main([*base, "--controllers", "lqr", "--set", "lq.rho=2"]) == 2
     assert "no controller labelled 'lq'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_at_sea_runs_variants_with_standard_errors_and_paired_differences(tmp_path) -> None:
+    out = tmp_path / "sea"
+    args = ["at-sea", "--out", str(out), "--studies", "at-sea", "--seeds", "2"]
+    args += ["--duration", "60", "--workers", "0", "--no-progress"]
+    args += ["--controllers", "phase-lead,pl-nat=phase-lead[omega=natural]"]
+    assert main(args) == 0
+    report = (out / "report.md").read_text()
+    assert "mean ± standard error over 2" in report and "RMS-based roll reduction" in report
+    assert (
+        "Paired over the wave seeds: each controller's roll reduction minus phase-lead's" in report
+    )
+    data = json.loads((out / "studies.json").read_text())
+    paired = data["at-sea-paired"]
+    assert {p["sea_state"] for p in paired} == {4, 5, 6, 7}
+    assert all(p["controller"] == "pl-nat" and p["n"] == 2 for p in paired)
+    entries = {(e["sea_state"], e["controller"]): e for e in data["at-sea"]}
+    for p in paired:  # the paired mean is the difference of the two means (same seeds)
+        a, b = entries[(p["sea_state"], "pl-nat")], entries[(p["sea_state"], "phase-lead")]
+        want = a["roll_reduction_pct_mean"] - b["roll_reduction_pct_mean"]
+        assert p["mean"] == pytest.approx(want, abs=1e-9)
+
+
+def test_the_equal_effort_table_says_its_rows_come_from_the_fronts_file(short_tune) -> None:
+    from finroll.report.document import Document
+    from finroll.report.equal_effort import add_equal_effort_section, load_fronts
+
+    out, _ = short_tune
+    data = load_fronts(out / "tune.json")
+    doc = Document("t")
+    add_equal_effort_section(doc, data, "tune.json", ran=["kf"])
+    text = doc.to_markdown()
+    assert "Every row of this table is read from the fronts file tune.json" in text
+    assert "fronts file tune.json; also run here" in text  # kf
+    assert text.count("| fronts file tune.json |") == 2  # mpc-qp and pl-nat: not run here
+    assert "Paired differences at equal fin effort" in text
