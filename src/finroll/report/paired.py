@@ -116,10 +116,15 @@ def add_paired_section(
     doc.heading("Paired differences at equal fin effort")
     doc.paragraph(
         f"Each front read per seed at the same RMS fin angle (the interpolation of the "
-        f"equal-effort table applied seed by seed), against {entries[0]!r}, paired over the "
-        f"seeds: 'better' or 'worse' only beyond {WIN_SE:g} SE, else 'tie'."
+        f"equal-effort table applied seed by seed), against {entries[0]!r} and against the "
+        f"best at that effort, paired over the seeds: 'better' or 'worse' only beyond "
+        f"{WIN_SE:g} SE, else 'tie'."
     )
     for effort in efforts_deg:
+        rows = equal_effort_pairs(data, effort)
+        reached = [r for r in rows if r[1] is not None]
+        best = max(reached, key=lambda r: r[1])[0] if reached else None
+        to_best = {r[0]: r for r in equal_effort_pairs(data, effort, best)} if best else {}
         doc.table(
             [
                 "controller",
@@ -128,7 +133,10 @@ def add_paired_section(
                 f"minus {entries[0]} [pct-pt]",
                 "± SE",
                 "verdict",
+                f"minus the best ({best}) [pct-pt]",
+                "± SE",
+                "verdict",
             ],
-            equal_effort_pairs(data, effort),
-            formats=[None, ".2f", ".2f", "+.2f", ".2f", None],
+            [[*r, *to_best.get(r[0], [None] * 6)[3:]] for r in rows],
+            formats=[None, ".2f", ".2f", "+.2f", ".2f", None, "+.2f", ".2f", None],
         )
