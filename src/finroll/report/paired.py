@@ -19,6 +19,7 @@ __all__ = [
     "add_paired_section",
     "dropped_notes",
     "equal_effort_pairs",
+    "pairs_matrix",
     "per_seed",
 ]
 
@@ -105,6 +106,27 @@ def equal_effort_pairs(
     return rows
 
 
+def pairs_matrix(data: dict[str, Any], effort_deg: float) -> list[list[Any]]:
+    """Rows ``[label, "d ± se[*]" per column label]``: every pair's paired difference at
+    ``effort_deg``; empty when fewer than two fronts reach it with per-seed values."""
+    per = {n: seeds_at_effort(e["front"], effort_deg) for n, e in data["controllers"].items()}
+    have = {n: v for n, v in per.items() if v}
+    if len(have) < 2:
+        return []
+    rows = []
+    for a in data["controllers"]:
+        cells: list[Any] = [a]
+        for b in data["controllers"]:
+            if a == b or a not in have or b not in have:
+                cells.append(None)
+                continue
+            d = paired_difference(have[a], have[b])
+            mark = "*" if d.verdict in ("a", "b") else ""
+            cells.append(f"{d.mean:+.2f} ± {d.se:.2f}{mark}" if d.n > 1 else f"{d.mean:+.2f}")
+        rows.append(cells)
+    return rows
+
+
 def add_paired_section(
     doc: Any, data: dict[str, Any], efforts_deg: tuple[float, ...] = (5.0, 10.0)
 ) -> None:
@@ -140,3 +162,11 @@ def add_paired_section(
             [[*r, *to_best.get(r[0], [None] * 6)[3:]] for r in rows],
             formats=[None, ".2f", ".2f", "+.2f", ".2f", None, "+.2f", ".2f", None],
         )
+        matrix = pairs_matrix(data, effort)
+        if matrix:
+            doc.paragraph(
+                f"Every pair at {effort:g} deg RMS fin: the row's roll reduction minus the "
+                "column's [pct-pt], ± its paired SE; '*' marks a win or loss beyond "
+                f"{WIN_SE:g} SE, no mark a tie."
+            )
+            doc.table(["row minus column", *entries], matrix)
