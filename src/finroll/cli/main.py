@@ -163,10 +163,10 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
     from finroll.controllers.registry import REGISTRY
     from finroll.report.at_sea import write_studies_report
-    from finroll.studies.at_sea import run_studies
+    from finroll.studies.at_sea import ESTIMATED_VARIANTS, run_studies
 
-    if not args.controllers and not args.tuned:
-        args.controllers = [parse_variant(n) for n in REGISTRY]
+    if not args.controllers and not args.tuned:  # every registered one, and the estimated
+        args.controllers = [parse_variant(n) for n in (*REGISTRY, *ESTIMATED_VARIANTS)]
     variants, fronts = prepare_variants(args), fronts_of(args)
     if args.estimator is not None:  # the probe of the cost runs each variant as it will run
         variants = [

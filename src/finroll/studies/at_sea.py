@@ -41,6 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BOUNDED_ROLL_DEG",
+    "ESTIMATED_VARIANTS",
     "FIN_SCALES",
     "aggregate",
     "at_sea_config",
@@ -51,6 +52,14 @@ __all__ = [
     "study_configs",
 ]
 
+#: The estimated, wave-predicting variants every study runs by default beside the registered
+#: (full-state) controllers: LQG (lqr with the LQ feed-forward of the estimated moment) and
+#: the MPCs predicting with the Kalman filter's wave model (:mod:`finroll.variants`).
+ESTIMATED_VARIANTS = (
+    "lqg=lqr[estimator=kalman;wave_estimate=true]",
+    "mpc-qp+kf=mpc-qp[estimator=kalman;wave_estimate=true]",
+    "nmpc-rti+kf=nmpc-rti[estimator=kalman;wave_estimate=true]",
+)
 #: A run whose roll stays below this [deg] without failing counts as bounded (stable).
 BOUNDED_ROLL_DEG = 45.0
 #: Fin area scales of the sizing study [-].

@@ -199,7 +199,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m finroll.studies.fin_sizing")
     p.add_argument("--out", required=True)
-    p.add_argument("--controllers", default="lqr,mpc-qp,pid", help="names or variants")
+    p.add_argument(
+        "--controllers",
+        default="phase-lead,lqr,mpc-qp,pid,lqg=lqr[estimator=kalman;wave_estimate=true],"
+        "mpc-qp+kf=mpc-qp[estimator=kalman;wave_estimate=true]",
+        help="names or variants (default: the full-state ones and the estimated LQG and mpc-qp)",
+    )
     p.add_argument("--scales", default=",".join(f"{k:g}" for k in SCALES))
     p.add_argument("--target", type=float, default=50.0, help="roll reduction target [%%]")
     p.add_argument("--duration", type=float, default=1200.0, help="simulated time per run [s]")
