@@ -135,11 +135,13 @@ def run_sizing(
     workers: int | None = None,
     progress: bool = True,
 ) -> SizingResult:
-    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable); see above.
+    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable, with the tune
+    report of each scale); see above.
 
     ``controllers``: names or variants (:mod:`finroll.variants`); the result is keyed by label.
     """
     from finroll.io import atomic_write_text
+    from finroll.report.tune import write_tune_outputs
     from finroll.studies.tuning import TuneSpec, run_tune
     from finroll.variant_runs import as_variants
 
@@ -156,6 +158,7 @@ def run_sizing(
         )
         spec = TuneSpec(str(path), tuple(variants), seeds, held_out_seeds, points=points)
         result = run_tune(spec, out / f"fins{k:g}", workers=workers, progress=progress)
+        write_tune_outputs(result, out / f"fins{k:g}")  # its report: fronts, paired tables
         failed += [f"x{k:g}: {line}" for line in result.failed]
         for c in labels:
             best[c].append(result.data["controllers"][c]["best"])
