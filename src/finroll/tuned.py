@@ -41,8 +41,9 @@ does not name keeps its defaults. Unknown controller or option names and bad val
 rejected when the file is read, with the table they are in.
 
 A scenario's ``[controller] weights`` (:class:`~finroll.scenario.sections.AccessSpec`) is the
-weight set of the optimal controllers run on it unless their options set one
-(:func:`with_scenario_weights`).
+weight set of the optimal controllers run on it unless their options set one: the resolved
+scenario hands it to every controller as ``problem.default_weights``
+(:func:`finroll.controllers.weights.resolve_weights`).
 """
 
 from __future__ import annotations
@@ -69,7 +70,6 @@ __all__ = [
     "shipped_tuned",
     "table_options",
     "tuned_variants",
-    "with_scenario_weights",
 ]
 
 #: The names ``--weights`` accepts besides a file.
@@ -178,16 +178,6 @@ def tuned_variants(path: str | Path) -> list[Variant]:
         label = f"{name}{TUNED_SUFFIX}"
         out.append(Variant(controller, options, estimator, label, tuned=str(path)))
     return out
-
-
-def with_scenario_weights(
-    controller: str | type, options: Mapping[str, Any], weights: str | None
-) -> dict[str, Any]:
-    """``options`` with the scenario's weight set added where they do not set one."""
-    options = dict(options)
-    if weights is not None and "weights" not in options and has_weights(controller):
-        options["weights"] = weights
-    return options
 
 
 def shipped_tuned() -> list[str]:

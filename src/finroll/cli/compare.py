@@ -57,13 +57,16 @@ def prepare_variants(args: argparse.Namespace) -> list[Any]:
     return variants
 
 
-def _prepare(scenario: str, variants: Sequence[Any], estimator: str | None) -> Any:
-    """Load the scenario (with ``--estimator``); check that a wave-predicting variant gets an
-    estimator with a wave model."""
+def _prepare(scenario: str, variants: Sequence[Any], estimator: str | None, command: str) -> Any:
+    """Load the scenario (with ``--estimator``: :meth:`Scenario.with_estimator`); check that a
+    wave-predicting variant gets an estimator with a wave model; print the resolved
+    scenario's notes on stderr, one line each (as ``prepare_scenario`` of cli/estimators.py)."""
     from finroll.scenario import load_scenario
 
     sc = load_scenario(scenario)
-    sc = sc if estimator is None else sc.replace(estimator_name=estimator)
+    sc = sc if estimator is None else sc.with_estimator(estimator)
+    for note in sc.resolve().notes():
+        print(f"finroll {command}: note: {one_line(note)}", file=sys.stderr)
     for v in variants:
         uses = v.options_dict.get("wave_estimate") is True
         given = v.estimator or sc.estimator.estimator_name
@@ -91,7 +94,7 @@ def cmd_run(args: argparse.Namespace, write_json: Callable[[Any, str | None], No
     except FinrollError as exc:
         raise UsageError(str(exc)) from None
     (variant,) = checked_variants([entry], args.set)
-    sc = _prepare(args.scenario, [variant], args.estimator)
+    sc = _prepare(args.scenario, [variant], args.estimator, "run")
     check_output_file(args.json or "-", "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
@@ -130,7 +133,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from finroll.tuned import run_options
 
     variants = prepare_variants(args)
-    sc, fronts = _prepare(args.scenario, variants, args.estimator), fronts_of(args)
+    sc, fronts = _prepare(args.scenario, variants, args.estimator, "compare"), fronts_of(args)
     options = run_options(args.weights, [v.name for v in variants])
     if args.seeds and sc.sea.type != "spectrum":
         raise UsageError(

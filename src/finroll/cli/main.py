@@ -35,7 +35,7 @@ from finroll.cli.compare import (
     add_tuned_option,
     prepare_variants,
 )
-from finroll.cli.estimators import add_estimators_command
+from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
@@ -92,24 +92,13 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return 0
 
 
-def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = None) -> Any:
-    """Load the scenario (with ``--estimator``) and check the names before anything runs."""
-    from finroll.controllers.registry import spec
-    from finroll.scenario import load_scenario
-
-    sc = load_scenario(scenario)
-    for name in controllers:
-        spec(name)
-    return sc if estimator is None else sc.replace(estimator_name=estimator)
-
-
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time every controller interleaved in one process; print the table and the targets."""
     from finroll.cli.bench_print import print_table, print_targets
     from finroll.studies.bench import check_targets, naive_factory, run_bench, time_passive_hour
 
     names = args.controllers
-    _prepare(args.scenario, names or [])
+    prepare_scenario(args.scenario, names or [])
     if args.json:
         check_output_file(args.json, "--json")
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout then carries only JSON

@@ -27,7 +27,6 @@ from finroll.simulation.harness import SimResult, simulate
 from finroll.simulation.metrics import compute_metrics, metric_notes, timing_summary
 from finroll.simulation.outcome import FAILED, OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
-from finroll.tuned import with_scenario_weights
 from finroll.variant_runs import controller_label, run_entries
 from finroll.variants import Variant
 
@@ -355,8 +354,8 @@ def run_comparison(
         options and estimator, under their label); a controller given twice runs once.
     options : dict, optional
         Options per controller label, passed to ``make_controller`` (a variant's own options
-        are laid over them); the scenario's ``[controller] weights`` is added to an optimal
-        controller's that set none.
+        are laid over them); an optimal controller whose options set no ``weights`` takes
+        the scenario's ``[controller] weights`` from its problem (``problem.default_weights``).
     progress : callable, optional
         ``progress(controller, done_steps, total_steps)``.
     memory_limit_gb : float [GB]
@@ -374,8 +373,7 @@ def run_comparison(
     plain = {n: c == REFERENCE and not o and e is None for n, (c, o, e) in by_label.items()}
     runs = len(by_label) + (REFERENCE not in by_label or not plain[REFERENCE])
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
-    weights = resolved.scenario.controller.weights
-    chosen = {n: with_scenario_weights(c, o, weights) for n, (c, o, _) in by_label.items()}
+    chosen = {n: o for n, (_, o, _) in by_label.items()}
     requests = [
         RunRequest(
             name,

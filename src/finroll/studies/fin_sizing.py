@@ -135,13 +135,12 @@ def run_sizing(
     workers: int | None = None,
     progress: bool = True,
 ) -> SizingResult:
-    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable, with the tune
-    report of each scale); see above.
+    """Tune every controller on every fin scale (``OUT/fins<k>/``, resumable; the fronts of
+    each scale in ``OUT/fronts/fins<k>.json``, a ``finroll compare --fronts`` file); see above.
 
     ``controllers``: names or variants (:mod:`finroll.variants`); the result is keyed by label.
     """
-    from finroll.io import atomic_write_text
-    from finroll.report.tune import write_tune_outputs
+    from finroll.io import atomic_write_text, dumps_strict
     from finroll.studies.tuning import TuneSpec, run_tune
     from finroll.variant_runs import as_variants
 
@@ -158,7 +157,9 @@ def run_sizing(
         )
         spec = TuneSpec(str(path), tuple(variants), seeds, held_out_seeds, points=points)
         result = run_tune(spec, out / f"fins{k:g}", workers=workers, progress=progress)
-        write_tune_outputs(result, out / f"fins{k:g}")  # its report: fronts, paired tables
+        fronts = out / "fronts" / f"fins{k:g}.json"  # finroll compare --fronts reads it
+        fronts.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(fronts, dumps_strict(result.data, indent=1) + "\n")
         failed += [f"x{k:g}: {line}" for line in result.failed]
         for c in labels:
             best[c].append(result.data["controllers"][c]["best"])
