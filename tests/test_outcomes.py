@@ -169,12 +169,14 @@ def test_a_diverging_passive_reference_is_reported_not_a_metrics_crash():
     result = cmp.runs["pid"].result
     m = compute_metrics(result, reference=stopped)
     assert math.isnan(m["roll_reduction_pct"]) and math.isnan(m["max_roll_reduction_pct"])
+    assert math.isnan(m["rms_roll_reduction_pct"])
     assert m["rms_roll_deg"] == cmp.runs["pid"].metrics["rms_roll_deg"]
     notes = metric_notes(result, stopped)
     # significant roll on a regular wave (issue 13) and the wave estimate of the ideal
     # estimator, which has none (issue 14)
     assert set(notes) == {
         "roll_reduction_pct",
+        "rms_roll_reduction_pct",
         "max_roll_reduction_pct",
         "significant_roll_deg",
         NO_WAVE_ESTIMATE,
@@ -228,8 +230,11 @@ def test_a_calm_sea_runs_for_every_controller(tmp_path, name, text):
     assert run.outcome == "ok" and cmp.ok and run.error is None
     assert math.isnan(run.metrics["roll_reduction_pct"])
     assert math.isnan(run.metrics["max_roll_reduction_pct"])
+    assert math.isnan(run.metrics["rms_roll_reduction_pct"])
     assert run.notes == {
         "roll_reduction_pct": "the passive reference has no roll motion: roll reduction is "
+        "undefined",
+        "rms_roll_reduction_pct": "the passive reference has no roll motion: roll reduction is "
         "undefined",
         "max_roll_reduction_pct": "the passive reference has no roll motion: roll reduction is "
         "undefined",
