@@ -218,6 +218,9 @@ class ControlProblem:
         Peak encounter frequency of the scenario's sea [rad/s]
         (:func:`finroll.plant.sea.peak_encounter_frequency`); None without waves or when the
         problem was built without a scenario.
+    irregular_sea : bool
+        True when the scenario's sea is irregular (a spectrum); False on a regular wave, in
+        calm water and for a problem built without a scenario.
     default_weights : {"paper", "bryson"}, mapping or None
         The weight set an optimal controller uses when its ``weights`` option is not given
         (:func:`~finroll.controllers.weights.resolve_weights`): the scenario's ``[controller]
@@ -228,6 +231,7 @@ class ControlProblem:
     Ts: float = 0.5
     preview: Preview | None = None
     sea_frequency: float | None = None
+    irregular_sea: bool = False
     default_weights: Any = None
 
     @cached_property

@@ -149,7 +149,8 @@ class ResolvedScenario:
     @cached_property
     def problem(self) -> ControlProblem:
         """What the controller may know: its model, ``Ts``, :attr:`preview`, the sea's peak
-        encounter frequency and the default weight set (built once)."""
+        encounter frequency, whether the sea is irregular and the default weight set (built
+        once)."""
         from finroll.controllers.base import ControlProblem  # casadi: imported on demand
 
         omega = peak_encounter_frequency(self.sea)
@@ -158,6 +159,7 @@ class ResolvedScenario:
             Ts=self.Ts,
             preview=self.preview,
             sea_frequency=omega,
+            irregular_sea=self.sea is not None and not self.sea.regular,
             default_weights=self.default_weights,
         )
 
