@@ -195,7 +195,9 @@ def _settings(body: str, where: str) -> dict[str, Any]:
 
 
 def parse_variant(text: str, where: str = "--controllers") -> Variant:
-    """One entry ``[LABEL=]CONTROLLER[[KEY=VALUE;...]]`` (syntax only: see :func:`check_variant`).
+    """One entry ``[LABEL=]CONTROLLER[[KEY=VALUE;...]]``.
+
+    Syntax only: see :func:`~finroll.variant_runs.check_variant` for the names and options.
 
     Raises
     ------

@@ -58,9 +58,10 @@ def prepare_variants(args: argparse.Namespace) -> list[Any]:
 
 
 def _prepare(scenario: str, variants: Sequence[Any], estimator: str | None, command: str) -> Any:
-    """Load the scenario (with ``--estimator``: :meth:`Scenario.with_estimator`); check that a
-    wave-predicting variant gets an estimator with a wave model; print the resolved
-    scenario's notes on stderr, one line each (as ``prepare_scenario`` of cli/estimators.py)."""
+    """Load the scenario (with ``--estimator``:
+    :meth:`~finroll.scenario.scenario.Scenario.with_estimator`); check that a wave-predicting
+    variant gets an estimator with a wave model; print the resolved scenario's notes on stderr,
+    one line each (as ``prepare_scenario`` of cli/estimators.py)."""
     from finroll.scenario import load_scenario
 
     sc = load_scenario(scenario)

@@ -22,7 +22,8 @@ __all__ = [
 def prepare_scenario(
     scenario: str, controllers: Sequence[str], estimator: str | None = None, command: str = ""
 ) -> Any:
-    """Load and resolve the scenario (with ``--estimator``: :meth:`Scenario.with_estimator`)
+    """Load and resolve the scenario (with ``--estimator``:
+    :meth:`~finroll.scenario.scenario.Scenario.with_estimator`)
     and check the controller names before anything runs; print the resolved scenario's notes
     (e.g. sensors that ``ideal`` does not read) on stderr, one line each, as ``command``."""
     from finroll.controllers.registry import spec

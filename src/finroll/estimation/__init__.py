@@ -2,14 +2,16 @@
 
 Modules:
 
-* :mod:`~finroll.estimation.base`: the :class:`Estimator` protocol and ``ideal``;
+* :mod:`~finroll.estimation.base`: the
+  :class:`~finroll.estimation.base.Estimator` protocol and ``ideal``;
 * :mod:`~finroll.estimation.options`: each estimator's options;
 * :mod:`~finroll.estimation.wave_models`: resonator, random walk, none; exact sampling;
 * :mod:`~finroll.estimation.spectral_fit`: the filter fitted to a sea's moment spectrum;
 * :mod:`~finroll.estimation.design`: the wave models registered with their designs;
 * :mod:`~finroll.estimation.augmented`: the plant augmented with the wave model;
 * :mod:`~finroll.estimation.kalman` (``kalman``) and :mod:`~finroll.estimation.ekf` (``ekf``);
-* :mod:`~finroll.estimation.registry` (names, options, :func:`make_estimator`) and
+* :mod:`~finroll.estimation.registry` (names, options,
+  :func:`~finroll.estimation.registry.make_estimator`) and
   :mod:`~finroll.estimation.build` (the builders).
 
 docs/estimation.md explains the choices and the measured figures. The names below are handed

@@ -3,10 +3,10 @@
 The environment drives the run's own :class:`~finroll.simulation.loop.TruthLoop` (truth
 plant, stop rule, waves, command path with the scenario's ``command_delay``, ``[sensors]`` and
 ``[noise]``) and the scenario's estimator, with the controller taken out: the policy is given
-what a controller of :func:`finroll.simulate` is given, and its command goes the same way to
-the fin. A policy that plays what a controller would play reproduces that controller's run of
-``simulate`` sample for sample, and :meth:`FinRollEnv.result` turns an episode into a
-:class:`~finroll.simulation.result.SimResult`, scored by
+what a controller of :func:`~finroll.simulation.harness.simulate` is given, and its command
+goes the same way to the fin. A policy that plays what a controller would play reproduces that
+controller's run of ``simulate`` sample for sample, and :meth:`FinRollEnv.result` turns an
+episode into a :class:`~finroll.simulation.result.SimResult`, scored by
 :func:`~finroll.simulation.metrics.compute_metrics` exactly as the MPC formulations are.
 
 Spaces (float64: the plant's own precision, so that an episode reproduces ``simulate``)

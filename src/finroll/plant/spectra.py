@@ -143,8 +143,9 @@ def _ittc_modal(omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> n
 
 
 #: The wave spectra by name, each ``S(omega, Hs, Tp, gamma)`` [m^2 s/rad] with ``Tp`` the modal
-#: (peak) period [s]: the one table of spectrum choices (:func:`spectrum`, :class:`IrregularSea`,
-#: a scenario's ``sea.spectrum``). A new spectrum is a function and an entry here.
+#: (peak) period [s]: the one table of spectrum choices (:func:`spectrum`,
+#: :class:`~finroll.plant.waves.IrregularSea`, a scenario's ``sea.spectrum``). A new spectrum is
+#: a function and an entry here.
 SPECTRA = {"jonswap": jonswap_spectrum, "ittc": _ittc_modal}
 
 

@@ -158,7 +158,7 @@ class TruthLoop:
     def record(self, controller: str, **driver: Any) -> SimResult:
         """The run so far as a :class:`SimResult` of ``controller``.
 
-        ``driver`` holds the driver's per-step arrays, each cut to the :attr:`k` steps
+        ``driver`` holds the driver's per-step arrays, each cut to the ``k`` steps
         simulated here: ``x_measured``, ``wall_time``, ``controller_wall_time``,
         ``solver_time``, ``iterations``, ``status``, ``info``, ``d_estimated``,
         ``estimator_wall_time``, and ``estimator`` (its name).
