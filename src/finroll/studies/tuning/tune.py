@@ -50,17 +50,8 @@ __all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "run_tune", "
 CAMPAIGNS = ("train", "heldout")
 #: Controllers in the order of their cost per run (slowest first): the pool starts them first.
 SLOWEST_FIRST = (
-    "mpc-multistage",
-    "rmpc-sat",
-    "mpc-tube",
-    "nmpc-ipopt",
-    "rmpc-lmi",
-    "nmpc-rti",
-    "mpc-qp",
-    "rmpc-offline",
-    "lqr",
-    "pid",
-    "phase-lead",
+    *("mpc-multistage", "rmpc-sat", "mpc-tube", "nmpc-ipopt", "rmpc-lmi", "nmpc-rti"),
+    *("mpc-qp", "rmpc-offline", "lqr", "pid", "phase-lead"),
 )
 
 
