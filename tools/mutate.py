@@ -68,6 +68,52 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
     "lqr": ("finroll.controllers.baselines.lqr", ("tests/controllers/test_baselines.py",)),
 }
 
+#: The test files of each package whose modules are mutated one by one (``GROUPS``).
+_PACKAGE_TESTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "sweep": (
+        "sweep",
+        (
+            "tests/test_store_faults.py",
+            "tests/test_sweep_rows.py",
+            "tests/test_sweep_reliability.py",
+            "tests/test_sweep.py",
+            "tests/fuzz/test_fuzz_sweep_config.py",
+        ),
+    ),
+    "tuning": (
+        "studies/tuning",
+        ("tests/test_tune.py", "tests/test_equal_effort.py", "tests/test_tuned.py"),
+    ),
+    "estimation": (
+        "estimation",
+        (
+            "tests/estimation/test_filters.py",
+            "tests/estimation/test_sensors.py",
+            "tests/estimation/test_closed_loop.py",
+        ),
+    ),
+    "simulation": (
+        "simulation",
+        (
+            "tests/test_harness.py",
+            "tests/test_outcomes.py",
+            "tests/test_runner.py",
+            "tests/test_metrics.py",
+            "tests/estimation/test_sensors.py",
+        ),
+    ),
+}
+#: group name -> its module short names (``python tools/mutate.py sweep`` runs them all).
+GROUPS: dict[str, list[str]] = {}
+for _group, (_folder, _tests) in _PACKAGE_TESTS.items():
+    for _file in sorted((ROOT / "src" / "finroll" / _folder).glob("*.py")):
+        if _file.name == "__init__.py" or (_group == "simulation" and _file.stem == "metrics"):
+            continue  # simulation/metrics.py is "metrics" above, with its own tests
+        _short = f"{_group}-{_file.stem}"
+        _dotted = ".".join(("finroll", *Path(_folder).parts, _file.stem))
+        MODULES[_short] = (_dotted, _tests)
+        GROUPS.setdefault(_group, []).append(_short)
+
 _NEGATE = {
     ast.Lt: ast.GtE, ast.LtE: ast.Gt, ast.Gt: ast.LtE, ast.GtE: ast.Lt, ast.Eq: ast.NotEq,
     ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is, ast.In: ast.NotIn, ast.NotIn: ast.In,
@@ -279,6 +325,18 @@ def _digest(paths: list[Path]) -> str:
     return h.hexdigest()[:16]
 
 
+def _identities(mutants: list) -> list[str]:
+    """Each mutant's key with its rank among mutants of the same key (``key#0``, ``key#1``):
+    unlike the node index, unchanged by edits elsewhere in the module."""
+    seen: dict[str, int] = {}
+    out = []
+    for m in mutants:
+        key = m["key"] if isinstance(m, dict) else m.key
+        out.append(f"{key}#{seen.get(key, 0)}")
+        seen[key] = seen.get(key, 0) + 1
+    return out
+
+
 def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> dict:
     """Mutate one module, run its tests per mutant, write and return the results."""
     name, tests = MODULES[short]
@@ -287,7 +345,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
     mutants = list_mutants(source)
     out_file = RESULTS / f"{short}.json"
     previous = json.loads(out_file.read_text()) if out_file.exists() else {}
-    old = {r["key"] + f"#{r['index']}": r for r in previous.get("mutants", [])}
+    saved = previous.get("mutants", [])
+    old = dict(zip(_identities(saved), saved, strict=True))
 
     RESULTS.mkdir(exist_ok=True)
     times_file = RESULTS / f"{short}.times.json"
@@ -300,8 +359,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
     print(f"{short}: {len(mutants)} mutants, tests {baseline:.1f} s, timeout {limit:.0f} s")
 
     results = []
-    for k, m in enumerate(mutants, 1):
-        prior = old.get(m.key + f"#{m.index}")
+    for k, (m, identity) in enumerate(zip(mutants, _identities(mutants), strict=True), 1):
+        prior = old.get(identity)
         if survivors_only and prior is not None and prior["result"] == "failed":
             results.append(prior)
             continue
@@ -339,7 +398,8 @@ def summarise(short: str, results: list[dict]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("modules", nargs="*", metavar="MODULE",
-                        help=f"short names, default all: {', '.join(MODULES)}")  # fmt: skip
+                        help=f"short names or groups ({', '.join(GROUPS)}), default all: "
+                             f"{', '.join(MODULES)}")  # fmt: skip
     parser.add_argument("--survivors", action="store_true",
                         help="re-run only the last run's survivors and timeouts")  # fmt: skip
     parser.add_argument("--list", action="store_true", help="list the mutants, run nothing")
@@ -347,12 +407,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="print the table of the saved results, run nothing")  # fmt: skip
     parser.add_argument("--timeout", type=float, help="seconds per mutant (default 4x tests)")
     args = parser.parse_args(argv)
-    unknown = sorted(set(args.modules) - set(MODULES))
+    names = [n for m in args.modules for n in GROUPS.get(m, [m])]
+    unknown = sorted(set(names) - set(MODULES))
     if unknown:
-        parser.error(f"unknown module {unknown[0]!r}; known: {', '.join(MODULES)}")
+        known = ", ".join([*MODULES, *GROUPS])
+        parser.error(f"unknown module {unknown[0]!r}; known: {known}")
     os.chdir(ROOT)
     sys.path.insert(0, str(ROOT / "src"))
-    modules = args.modules or list(MODULES)
+    modules = names or list(MODULES)
     if args.list:
         for short in modules:
             name = MODULES[short][0]
