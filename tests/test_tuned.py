@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from importlib.resources import files
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,3 +123,107 @@ def test_at_sea_rejects_a_bad_tuned_file_before_running(tmp_path, capsys) -> Non
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "[controllers.lqr]: rho = 0.0" in err[0]
     assert not (tmp_path / "a").exists()
+
+
+# Issue 19, item 1: a tuned.toml is data ----------------------------------------------------------
+SIDE_EFFECT = """
+from pathlib import Path
+Path({mark!r}).write_text("imported")
+
+class Damper:
+    def __init__(self, problem, gain=1.0):
+        self.Ts = problem.Ts
+    def reset(self, x0, t0=0.0):
+        pass
+    def step(self, x, t):
+        from finroll.controllers.base import StepResult
+        return StepResult(0.0)
+"""
+
+
+@pytest.fixture
+def side_effect_module(tmp_path, monkeypatch):
+    """A module ``sidefx19`` whose import writes the file it returns (it must never appear)."""
+    import sys
+
+    mark = tmp_path / "imported.txt"
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sidefx19.py").write_text(SIDE_EFFECT.format(mark=str(mark)))
+    monkeypatch.syspath_prepend(str(site))
+    yield mark
+    sys.modules.pop("sidefx19", None)
+
+
+def _tuned_with_code(tmp_path) -> Path:
+    path = tmp_path / "tuned.toml"
+    path.write_text(
+        '[controllers.pid]\ngain_scale = 0.5\n\n[controllers."sidefx19:Damper"]\ngain = 2.0\n'
+    )
+    return path
+
+
+def test_a_module_table_is_refused_without_opt_in_and_nothing_is_imported(
+    tmp_path, side_effect_module, capsys
+) -> None:
+    path = _tuned_with_code(tmp_path)
+    with pytest.raises(
+        ScenarioError, match=r"sidefx19:Damper\]: a .module:Class. table.*--allow-code"
+    ):
+        load_tuned(path)
+    with pytest.raises(ScenarioError, match="--allow-code"):
+        run_options(path, ["pid", "sidefx19:Damper"])
+    sc = tmp_path / "calm.toml"
+    sc.write_text("duration_s = 5.0\n")
+    argv = ["compare", "--scenario", str(sc), "--controllers", "pid", "--weights", str(path)]
+    assert main([*argv, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--allow-code" in err[0]
+    assert not side_effect_module.exists() and not (tmp_path / "r").exists()
+
+
+def test_with_opt_in_only_the_tables_of_the_run_are_imported(tmp_path, side_effect_module) -> None:
+    path = _tuned_with_code(tmp_path)
+    assert run_options(path, ["pid"], allow_code=True) == {"pid": {"gain_scale": 0.5}}
+    assert not side_effect_module.exists()  # a table the run does not use: never imported
+    got = run_options(path, ["pid", "sidefx19:Damper"], allow_code=True)
+    assert got == {"pid": {"gain_scale": 0.5}, "sidefx19:Damper": {"gain": 2.0}}
+    assert side_effect_module.read_text() == "imported"
+
+
+def test_a_plugin_table_the_run_does_not_use_is_not_imported(tmp_path, side_effect_module) -> None:
+    from finroll.controllers import registry
+
+    plugin = registry.ControllerSpec("damper19", "sidefx19:Damper", "", plugin="finroll-damper")
+    registry.register(plugin)
+    try:
+        path = tmp_path / "tuned.toml"
+        path.write_text("[controllers.pid]\ngain_scale = 0.5\n[controllers.damper19]\ngain = 2.0\n")
+        assert run_options(path, ["pid"]) == {"pid": {"gain_scale": 0.5}}  # no opt-in needed
+        assert not side_effect_module.exists()
+        assert run_options(path, ["damper19"]) == {"damper19": {"gain": 2.0}}
+        assert side_effect_module.exists()  # the run uses the plugin: it is loaded anyway
+    finally:
+        registry.REGISTRY.pop("damper19")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "folder", "json-text", "binary", "huge"])
+def test_a_tuned_path_that_is_no_data_file_is_one_line(tmp_path, kind) -> None:
+    import os
+
+    path = tmp_path / "tuned.toml"
+    if kind == "fifo":
+        os.mkfifo(path)  # reading it would wait for a writer forever
+    elif kind == "device":
+        path = Path("/dev/zero")  # never ends
+    elif kind == "folder":
+        path = tmp_path
+    elif kind == "json-text":
+        path = Path("[controllers.pid]\ngain_scale = 0.5")
+    elif kind == "binary":
+        path.write_bytes(b"\xff\xfe\x00\x01" * 100)
+    else:
+        path.write_bytes(b"#" * 10_000_001)
+    with pytest.raises(ScenarioError, match="cannot read the tuned options") as info:
+        load_tuned(path)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300

@@ -196,13 +196,20 @@ def check_output_file(path: str | Path, flag: str, stdout: bool = True) -> None:
 
 
 def weights_option(p: argparse.ArgumentParser) -> None:
-    """Add ``--weights paper|bryson|PATH`` (:func:`finroll.tuned.run_options` reads it)."""
+    """Add ``--weights paper|bryson|PATH`` and ``--allow-code`` (:func:`finroll.tuned.run_options`
+    reads them: a tuned.toml is data unless ``--allow-code`` is given)."""
     p.add_argument(
         "--weights",
         default=None,
         metavar="paper|bryson|PATH",
         help="weight set of every optimal controller, or a tuned.toml of options per "
         "controller (default: the scenario's, else each controller's)",
+    )
+    p.add_argument(
+        "--allow-code",
+        action="store_true",
+        help='let --weights import the module of a [controllers."module:Class"] table '
+        "(runs its code; only tables of the controllers run)",
     )
 
 

@@ -146,7 +146,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from finroll.simulation.comparison import run_comparison
 
     sc, fronts = _prepare(args.scenario, args.controllers, args.estimator), fronts_of(args)
-    options = run_options(args.weights, args.controllers)
+    options = run_options(args.weights, args.controllers, allow_code=args.allow_code)
     check_output_dir(args.out)
     comparison = run_comparison(
         sc,
@@ -226,7 +226,7 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     names, fronts = args.controllers or list(REGISTRY), fronts_of(args)
     for name in names:
         spec(name)
-    options = run_options(args.weights, names)
+    options = run_options(args.weights, names, allow_code=args.allow_code)
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost
 
