@@ -9,7 +9,6 @@ The tables go into the ``finroll compare`` and ``finroll at-sea`` reports (``--f
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -17,44 +16,119 @@ from typing import Any
 from finroll.errors import FinrollError
 from finroll.studies.tuning.fronts import FRONT_METRICS, at_effort
 
-__all__ = ["EQUAL_EFFORT_DEG", "add_equal_effort_section", "equal_effort_rows", "load_fronts"]
+__all__ = [
+    "EQUAL_EFFORT_DEG",
+    "add_equal_effort_section",
+    "check_fronts",
+    "equal_effort_rows",
+    "load_fronts",
+]
 
 #: RMS fin angles [deg] at which the fronts are compared (the issue's 5 and 10 deg).
 EQUAL_EFFORT_DEG = (5.0, 10.0)
 
 
-def load_fronts(path: str | Path) -> dict[str, Any]:
-    """Read a ``finroll tune`` JSON (``--json`` or ``OUT/tune.json``) and check its layout.
+#: Allowed range of each front metric (a finroll tune JSON never holds another value).
+_RANGES = {
+    "roll_reduction_pct": (-math.inf, 100.0),  # 100 %: no roll left; below 0: worse than passive
+    "rms_fin_deg": (0.0, math.inf),
+    "rms_fin_rate_deg_s": (0.0, math.inf),
+    "time_at_angle_limit_pct": (0.0, 100.0),
+    "stall_fraction": (0.0, 1.0),
+}
+#: Metrics a front point must have as numbers (the front is read off with them).
+_REQUIRED = ("roll_reduction_pct", "rms_fin_deg")
+
+
+def _number(value: Any, where: str, key: str, required: bool) -> float:
+    """A metric as a float (NaN for null where allowed), in its range, else a one-line error."""
+    if value is None and not required:
+        return math.nan
+    lo, hi = _RANGES[key]
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not (lo <= value <= hi and math.isfinite(value))
+    ):
+        need = "a number" + ("" if required else " or null")
+        span = f" in [{lo:g}, {hi:g}]" if math.isfinite(lo) or math.isfinite(hi) else ""
+        raise FinrollError(f"{where}.{key} = {value!r:.40}: expected {need}{span}")
+    return float(value)
+
+
+def _point(p: Any, where: str, strict: bool) -> dict[str, Any]:
+    """A front point (``strict``: its roll reduction and RMS fin are numbers) or a best one."""
+    if not isinstance(p, dict):
+        raise FinrollError(f"{where}: expected an object of params and metrics, got {p!r:.40}")
+    missing = [k for k in ("params", *FRONT_METRICS) if k not in p]
+    if missing:
+        raise FinrollError(f"{where}: missing {missing}")
+    if not isinstance(p["params"], dict):
+        raise FinrollError(f"{where}.params: expected an object (knob name -> value)")
+    out = dict(p)
+    for k in FRONT_METRICS:
+        out[k] = _number(p[k], where, k, strict and k in _REQUIRED)
+    return out
+
+
+def check_fronts(data: Any, where: str) -> dict[str, Any]:
+    """The layout of a ``finroll tune`` JSON, checked whole; metrics null become NaN.
 
     Raises
     ------
     FinrollError
-        One line naming the file and what is wrong (unreadable, not JSON, a key missing).
+        One line naming the first entry that is not what ``finroll tune`` writes: the top
+        level (``scenario`` a string, ``authority_bound_pct`` a positive number or null,
+        ``controllers`` an object), a controller entry (``front`` a list of points sorted by
+        ``rms_fin_deg``, ``best`` and ``at_budget`` a point or null), a point (``params`` an
+        object, each metric a number in its range; a front point's roll reduction and RMS
+        fin angle not null).
     """
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FinrollError(f"--fronts {path}: cannot read it ({exc})") from None
-    except json.JSONDecodeError as exc:
-        raise FinrollError(f"--fronts {path}: not JSON ({exc})") from None
-    where = f"--fronts {path}"
-    if not isinstance(data, dict) or not {"scenario", "authority_bound_pct", "controllers"} <= set(
-        data
+    keys = ("scenario", "authority_bound_pct", "controllers")
+    if not isinstance(data, dict) or not set(keys) <= set(data):
+        raise FinrollError(f"{where}: expected a finroll tune JSON with {', '.join(keys)}")
+    if not isinstance(data["scenario"], str):
+        raise FinrollError(f"{where}: scenario = {data['scenario']!r:.40}: expected a name")
+    bound = data["authority_bound_pct"]
+    if bound is not None and (
+        isinstance(bound, bool) or not isinstance(bound, int | float) or not 0 < bound <= 100
     ):
         raise FinrollError(
-            f"{where}: expected a finroll tune JSON with scenario, authority_bound_pct, controllers"
+            f"{where}: authority_bound_pct = {bound!r:.40}: expected a number in (0, 100] or null"
         )
+    if not isinstance(data["controllers"], dict) or not data["controllers"]:
+        raise FinrollError(f"{where}: controllers: expected an object, controller -> its front")
+    controllers = {}
     for name, entry in data["controllers"].items():
+        at = f"{where}: controllers.{name}"
         if not isinstance(entry, dict) or not isinstance(entry.get("front"), list):
-            raise FinrollError(f"{where}: controllers.{name}.front: expected a list of points")
-        for i, p in enumerate(entry["front"]):
-            missing = [k for k in ("params", *FRONT_METRICS) if k not in p]
-            if missing:
-                raise FinrollError(f"{where}: controllers.{name}.front[{i}]: missing {missing}")
-            for k in FRONT_METRICS:
-                if p[k] is None:
-                    p[k] = math.nan
-    return data
+            raise FinrollError(f"{at}.front: expected a list of points")
+        front = [_point(p, f"{at}.front[{i}]", True) for i, p in enumerate(entry["front"])]
+        fins = [p["rms_fin_deg"] for p in front]
+        if fins != sorted(fins):
+            raise FinrollError(f"{at}.front: points not sorted by rms_fin_deg (as tune writes)")
+        checked = {**entry, "front": front}
+        for key in ("best", "at_budget"):
+            if entry.get(key) is not None:
+                checked[key] = _point(entry[key], f"{at}.{key}", False)
+        controllers[name] = checked
+    return {**data, "controllers": controllers}
+
+
+def load_fronts(path: str | Path) -> dict[str, Any]:
+    """Read a ``finroll tune`` JSON (``--json`` or ``OUT/tune.json``) and check it whole.
+
+    The file is read as data (:mod:`finroll.inputs`: a regular file of at most 10 MB,
+    UTF-8, strict JSON) and its layout checked by :func:`check_fronts`.
+
+    Raises
+    ------
+    FinrollError
+        One line naming the file and what is wrong (unreadable, not JSON, an entry).
+    """
+    from finroll.inputs import load_json_input, shown_path
+
+    return check_fronts(load_json_input(path, "--fronts"), f"--fronts {shown_path(path)}")
 
 
 def equal_effort_rows(
