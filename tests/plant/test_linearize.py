@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from pathlib import Path
 
 import control
 import numpy as np
@@ -268,3 +270,118 @@ def test_bad_json_gives_one_line_errors(tmp_path, consistent):
     assert lin.to_control("fin").ninputs == 1
     with pytest.raises(FinrollError, match="needs restoring_stiffness"):
         lin.to_control("fin+heel")
+
+
+# Issue 19, item 9: LinearModel.from_json validates everything, in one line ----------------------
+def _bad_linear_models(good: dict) -> dict[str, tuple[dict, str]]:
+    def with_(**changes):
+        return {**good, **changes}
+
+    rows = [[True] * 3] * 3
+    return {
+        "Ts_s negative": (
+            with_(Ts_s=-0.5, discrete=True),
+            "'Ts_s' = -0.5 must be a sample time > 0",
+        ),
+        "Ts_s zero": (with_(Ts_s=0, discrete=True), "'Ts_s' = 0 must be"),
+        "Ts_s true": (with_(Ts_s=True, discrete=True), "'Ts_s' = True must be"),
+        "Ts_s a string": (with_(Ts_s="0.5", discrete=True), "'Ts_s' = '0.5' must be"),
+        "discrete a string": (with_(discrete="yes"), "'discrete' = 'yes' must be true or false"),
+        "too few state names": (with_(states=["phi", "p"]), "'states' has 2 names for 3 signals"),
+        "repeated names": (
+            with_(states=["phi", "phi", "p"]),
+            "'states' must be a list of distinct",
+        ),
+        "a name a number": (with_(inputs=[1]), "'inputs' must be a list of distinct names"),
+        "booleans in A": (with_(A=rows), "'A' holds True: expected a 2-D array of finite numbers"),
+        "a string in B": (with_(B=[["1"], [0.0], [0.0]]), "'B' holds '1'"),
+        "ragged C": (with_(C=[[1.0, 0.0, 0.0], [0.0, 1.0]]), "'C' has rows of different lengths"),
+        "A one level deep": (with_(A=[1.0, 2.0, 3.0]), "'A' must be a 2-D array"),
+        "A three levels deep": (with_(A=[[[1.0]]]), "'A' holds [1.0]: expected a 2-D array"),
+        "an unknown preset": (with_(preset="nope"), "'preset' = 'nope' is not a finroll preset"),
+        "a preset a number": (with_(preset=3), "'preset' = 3 is not a finroll preset"),
+        "an unknown key": (with_(Ts=0.5), "unknown key 'Ts'"),
+        "operating point extra": (
+            with_(operating_point={**good["operating_point"], "y": [0.0]}),
+            "'operating_point' must be an object of x, u, d",
+        ),
+        "operating point boolean": (
+            with_(operating_point={**good["operating_point"], "u": [True]}),
+            "'operating_point.u' holds True",
+        ),
+    }
+
+
+@pytest.mark.parametrize("Ts", [None, 0.5])
+def test_every_bad_entry_is_one_line_naming_its_key(consistent, Ts):
+    from finroll.errors import FinrollError
+    from finroll.plant.linearize import LinearModel
+
+    good = linearize(consistent, Ts=Ts).to_dict()
+    for case, (data, needle) in _bad_linear_models(good).items():
+        if case.startswith("Ts_s") and Ts is None:
+            continue
+        with pytest.raises(FinrollError) as info:
+            LinearModel.from_json(json.dumps(data))
+        text = str(info.value)
+        assert needle in text and "\n" not in text and len(text) < 400, (case, text)
+
+
+def test_a_negative_sample_time_no_longer_makes_a_stable_plant_unstable(consistent):
+    from finroll.errors import FinrollError
+    from finroll.plant.linearize import LinearModel
+
+    good = linearize(consistent, Ts=0.5)
+    assert np.all(np.abs(good.poles()) < 1)  # the stable discrete plant
+    with pytest.raises(FinrollError, match="Ts_s"):
+        LinearModel.from_dict({**good.to_dict(), "Ts_s": -0.5})
+    with pytest.raises(FinrollError, match="NaN is not a JSON number"):
+        LinearModel.from_json(good.to_json().replace('"Ts_s": 0.5', '"Ts_s": NaN'))
+
+
+def test_hostile_sources_are_one_line(tmp_path, consistent):
+    import subprocess
+    import sys
+
+    from finroll.errors import FinrollError
+    from finroll.plant.linearize import LinearModel
+
+    text = linearize(consistent, Ts=0.5).to_json(indent=2)  # several lines
+    binary = tmp_path / "bin.json"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    sources = {
+        "binary": binary,
+        "deep file": deep,
+        "deep text": "[" * 100_000 + "]" * 100_000,
+        "JSON text as a Path": Path(text),
+        "a folder": tmp_path,
+        "a NUL in the path": "a\0b.json",
+        "bytes": text.encode(),
+        "an array": "[1, 2]",
+    }
+    for case, source in sources.items():
+        with pytest.raises(FinrollError) as info:
+            LinearModel.from_json(source)
+        msg = str(info.value)
+        assert "\n" not in msg and len(msg) < 300 and "phi" not in msg, (case, msg)
+    fifo = tmp_path / "lin.json"
+    os.mkfifo(fifo)
+    code = (
+        "import sys\nfrom finroll.plant.linearize import LinearModel\n"
+        "try:\n    LinearModel.from_json(sys.argv[1])\nexcept ValueError as e:\n    print(e)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(fifo)], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0 and "FIFO" in done.stdout, done
+
+
+def test_a_custom_ship_round_trips_as_custom(consistent):
+    from finroll.plant.linearize import LinearModel
+
+    lin = linearize(RollModel(preset("paper-consistent").replace(name="my ship")), Ts=0.5)
+    again = LinearModel.from_json(lin.to_json())
+    assert again.params_name == "custom"
+    np.testing.assert_array_equal(again.A, lin.A)

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import casadi as ca
@@ -13,12 +11,12 @@ import numpy as np
 
 from finroll.errors import FinrollError, ParameterError
 from finroll.io import dumps_strict
+from finroll.plant.linear_json import OUTPUT_NAMES, linear_model_fields, read_linear_model_json
 from finroll.plant.model import DISTURBANCE_NAMES, INPUT_NAMES, STATE_NAMES, RollModel
 from finroll.plant.params import ShipParams
 
 __all__ = ["CONTROL_INPUTS", "OUTPUT_NAMES", "LinearModel", "linearize"]
 
-OUTPUT_NAMES = ("phi", "p", "alpha_m", "alpha_e")
 
 ControlInputs = Literal["fin+moment", "fin", "fin+heel", "fin+wave_slope"]
 
@@ -168,11 +166,18 @@ class LinearModel:
         return float(scale)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary: matrices, poles, roll natural frequency and damping."""
+        """JSON-ready dictionary: matrices, poles, roll natural frequency and damping.
+
+        ``preset`` is the name of the finroll preset the model was linearised from, or
+        ``"custom"`` for a ship of other parameters (whatever its own name).
+        """
+        import finroll.plant.fin_presets  # noqa: F401  (registers the fin-scaled presets)
+        from finroll.plant.params import PRESETS
+
         wn, zeta = self.roll_mode()
         poles = self.poles()
         return {
-            "preset": self.params_name,
+            "preset": self.params_name if self.params_name in PRESETS else "custom",
             "discrete": self.is_discrete,
             "Ts_s": self.Ts,
             "states": list(self.state_names),
@@ -205,41 +210,16 @@ class LinearModel:
     def from_dict(cls, data: dict[str, Any]) -> LinearModel:
         """The model that :meth:`to_dict` described (derived entries such as poles are ignored).
 
+        Checked whole (:func:`finroll.plant.linear_json.linear_model_fields`): known keys,
+        ``Ts_s`` null or > 0 and finite, matrices of finite numbers (no booleans) shaped as
+        the operating point and the signal names say, a known ``preset``.
+
         Raises
         ------
         FinrollError
-            A matrix or the operating point is missing or has the wrong shape.
+            One line naming the key that is missing, unknown, of the wrong type or shape.
         """
-        if not isinstance(data, dict):
-            raise FinrollError(f"linear model: expected a JSON object, got {type(data).__name__}")
-        mats: dict[str, Any] = {k: _matrix(data, k) for k in ("A", "B", "E", "C", "D")}
-        point = data.get("operating_point")
-        if not isinstance(point, dict):
-            raise FinrollError("linear model: 'operating_point' is missing (an object of x, u, d)")
-        op = {k: _matrix(point, k, ndim=1, where="operating_point.") for k in ("x", "u", "d")}
-        nx, nu, nd, ny = len(op["x"]), len(op["u"]), len(op["d"]), mats["C"].shape[0]
-        shapes = {"A": (nx, nx), "B": (nx, nu), "E": (nx, nd), "C": (ny, nx), "D": (ny, nu)}
-        for key, shape in shapes.items():
-            if mats[key].shape != shape:
-                raise FinrollError(
-                    f"linear model: {key} has shape {mats[key].shape}, expected {shape}"
-                )
-        Ts = data.get("Ts_s")
-        if bool(data.get("discrete", Ts is not None)) != (Ts is not None):
-            raise FinrollError("linear model: 'discrete' and 'Ts_s' disagree")
-        names: dict[str, Any]  # tuples of names, beside the matrices in **mats
-        names = {attr: tuple(data[key]) for attr, key in _NAME_KEYS.items() if key in data}
-        return cls(
-            **mats,
-            Ts=None if Ts is None else float(Ts),
-            x_op=op["x"],
-            u_op=op["u"],
-            d_op=op["d"],
-            **names,
-            params_name=str(data.get("preset", "custom")),
-            restoring_stiffness=_stiffness(data, "restoring_stiffness_N_m_rad"),
-            wave_moment_per_slope=_stiffness(data, "wave_moment_per_slope_N_m_rad"),
-        )
+        return cls(**linear_model_fields(data))
 
     @classmethod
     def from_json(cls, source: str | os.PathLike[str]) -> LinearModel:
@@ -248,54 +228,16 @@ class LinearModel:
         Parameters
         ----------
         source : str or path
-            JSON text (a string starting with ``{``) or the path of a JSON file.
+            JSON text (a string starting with ``{``) or the path of a JSON file (a regular
+            file of at most 10 MB, UTF-8, strict JSON: :mod:`finroll.inputs`).
+
+        Raises
+        ------
+        FinrollError
+            One line: the file cannot be read (a FIFO, a device, binary, too large, too
+            deeply nested) or is not a linear model (:meth:`from_dict`).
         """
-        if isinstance(source, str) and source.lstrip().startswith("{"):
-            text = source
-        else:
-            try:
-                text = Path(source).read_text(encoding="utf-8")
-            except OSError as exc:
-                raise FinrollError(f"{source}: cannot read ({exc.strerror})") from None
-        try:
-            data = json.loads(text)
-        except ValueError as exc:
-            raise FinrollError(f"linear model: not JSON ({exc})") from None
-        return cls.from_dict(data)
-
-
-#: LinearModel attribute -> its key in :meth:`LinearModel.to_dict`
-_NAME_KEYS = {
-    "state_names": "states",
-    "input_names": "inputs",
-    "disturbance_names": "disturbances",
-    "output_names": "outputs",
-}
-
-
-def _stiffness(data: dict[str, Any], key: str) -> float | None:
-    """``data[key]``: a positive finite number [N m/rad], or None when absent or null."""
-    value = data.get(key)
-    if value is None:
-        return None
-    if not isinstance(value, int | float) or isinstance(value, bool) or not 0 < value < np.inf:
-        raise FinrollError(f"linear model: '{key}' = {value!r} must be a positive number or null")
-    return float(value)
-
-
-def _matrix(data: dict[str, Any], key: str, ndim: int = 2, where: str = "") -> np.ndarray:
-    """``data[key]`` as a float array of ``ndim`` dimensions, or a one-line error."""
-    if key not in data:
-        raise FinrollError(f"linear model: '{where}{key}' is missing")
-    try:
-        value = np.array(data[key], dtype=float, ndmin=ndim)
-    except (TypeError, ValueError):
-        raise FinrollError(f"linear model: '{where}{key}' is not an array of numbers") from None
-    if value.ndim != ndim or not np.all(np.isfinite(value)):
-        raise FinrollError(
-            f"linear model: '{where}{key}' must be a {ndim}-D array of finite numbers"
-        )
-    return value
+        return cls.from_dict(read_linear_model_json(source))
 
 
 def linearize(
