@@ -232,3 +232,116 @@ def test_task_runs_splits_a_point_over_work_units():
     assert [len(t.runs) for t in split] == [2, 1]
     assert [k for t in split for k in t.keys] == list(whole.keys)
     assert {t.point for t in split} == {whole.point}
+
+
+# Issue 19, item 3: seed ranges are counted, never listed, before the run cap --------------------
+def test_a_seed_range_of_billions_costs_nothing_to_parse():
+    import tracemalloc
+
+    from finroll.cli.tune import seed_list
+
+    tracemalloc.start()
+    seeds = seed_list("1-3000000000,3000000005")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert len(seeds) == 3_000_000_001 and peak < 100_000  # bytes: ranges, not a list
+    assert seeds[0] == 1 and seeds[-1] == 3_000_000_005 and seeds[2_999_999_999] == 3_000_000_000
+    assert list(seed_list("4,1-3")) == [4, 1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    ("text", "seed"),
+    [("1-5,5", 5), ("5,1-5", 5), ("1-5,1", 1), ("1-10,20-30,3-4", 3), ("7,7", 7), ("0-0,0", 0)],
+)
+def test_a_seed_given_twice_is_named_wherever_it_is(text, seed):
+    import argparse
+
+    from finroll.cli.tune import seed_list
+
+    with pytest.raises(argparse.ArgumentTypeError, match=f"seed {seed} appears twice"):
+        seed_list(text)
+
+
+@pytest.mark.parametrize(
+    ("train", "held", "common"),
+    [
+        ((1, 2, 3), (3, 4), [3]),
+        ((1, 2, 3), (0, 1), [1]),
+        ((5,), (5,), [5]),
+        ((1, 9), (9, 1), [1, 9]),
+    ],
+)
+def test_held_out_seeds_overlapping_in_a_single_seed_are_refused(tmp_path, train, held, common):
+    from finroll.errors import FinrollError
+
+    spec = TuneSpec("ss6", ("lqr",), seeds=train, held_out_seeds=held, points=2)
+    shown = ", ".join(map(str, common))
+    with pytest.raises(FinrollError, match=rf"{len(common)} seed\(s\) also in --seeds \({shown}\)"):
+        run_tune(spec, tmp_path / "o", workers=0, progress=False)
+    assert not (tmp_path / "o" / "train").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "seeds", "flag"),
+    [
+        (["--seeds", "1-3000000000"], 3_000_000_000, "--seeds"),
+        (["--seeds", "1-30000000"], 30_000_000, "--seeds"),
+        (["--held-out-seeds", "20-9000019"], 9_000_000, "--held-out-seeds"),
+        (["--seeds", "1-60000", "--points", "2"], 60_000, "--seeds"),
+    ],
+)
+def test_the_run_cap_counts_knob_points_and_names_tune_flags(
+    tmp_path, capsys, monkeypatch, extra, seeds, flag
+):
+    import finroll.studies.tuning.tune as tune
+
+    def planned(*args, **kwargs):
+        raise AssertionError("a campaign was built before the cap was checked")
+
+    monkeypatch.setattr(tune, "sweep_config_from_dict", planned)
+    args = ["tune", "--scenario", "ss6", "--controllers", "lqr,pid", "--out", str(tmp_path / "o")]
+    assert main([*args, *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    thin = int(extra[-1]) if "--points" in extra else None
+    points = sum(len(KNOBS[n].grid(True, thin)) for n in ("lqr", "pid"))  # the grids' own size
+    runs = f"{points * seeds:,} training" if flag == "--seeds" else f"up to {points * seeds:,}"
+    needle = f"{flag}: {runs} "
+    assert (
+        len(err) == 1 and needle in err[0] and f"({points} knob points x {seeds:,} seeds)" in err[0]
+    )
+    assert "--max-runs" not in err[0] and "controllers" not in err[0]  # flags tune has
+    assert "--points" in err[0] and "--seeds" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+# Issue 19, item 6: what the tune module's mutants changed unseen --------------------------------
+@pytest.mark.parametrize("status", ["capsized", "diverged", "failed"])
+def test_a_point_with_a_capsized_or_diverged_run_is_no_front_point(status):
+    ok = {k: 1.0 for k in FRONT_KEYS - {"params"}}
+    rows = [
+        {"controller": "lqr@rho=1", "status": "ok", **ok},
+        {"controller": "lqr@rho=1", "status": status, **{k: float("nan") for k in ok}},
+        {"controller": "lqr@rho=10", "status": "ok", **ok},
+    ]
+    failed: list[str] = []
+    assert list(_points(rows, failed)) == ["lqr@rho=10"]
+    assert failed == [f"lqr@rho=1: 1 of 2 runs not ok ({status})"]
+
+
+def test_the_spreads_are_sample_standard_deviations():
+    import statistics
+
+    from finroll.studies.tuning.fronts import FRONT_METRICS, summarize_point
+
+    rr, fin = [10.0, 12.0, 17.0, 13.0], [2.0, 2.5, 3.5, 3.0]
+    rows = [
+        {**{k: 0.5 for k in FRONT_METRICS}, "roll_reduction_pct": a, "rms_fin_deg": b}
+        for a, b in zip(rr, fin, strict=True)
+    ]
+    point = summarize_point(rows)
+    assert point["roll_reduction_std_pct"] == pytest.approx(statistics.stdev(rr), rel=1e-12)
+    assert point["rms_fin_std_deg"] == pytest.approx(statistics.stdev(fin), rel=1e-12)
+    assert point["roll_reduction_pct"] == pytest.approx(statistics.fmean(rr), rel=1e-12)
+    assert point["seeds"] == 4
+    one = summarize_point(rows[:1])
+    assert one["roll_reduction_std_pct"] == 0.0 and one["rms_fin_std_deg"] == 0.0  # not NaN

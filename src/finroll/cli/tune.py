@@ -14,9 +14,11 @@ and the same command resumes. Progress goes to stderr; the table goes to stdout 
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 from finroll.cli.checks import (
     check_output_dir,
@@ -27,26 +29,88 @@ from finroll.cli.checks import (
     positive_int,
 )
 
-__all__ = ["add_fronts_option", "add_tune_command", "cmd_tune", "fronts_of", "seed_list"]
+__all__ = [
+    "SeedRanges",
+    "add_fronts_option",
+    "add_tune_command",
+    "cmd_tune",
+    "fronts_of",
+    "seed_list",
+]
 
 
-def seed_list(text: str) -> tuple[int, ...]:
-    """argparse type: ``1,2,3`` or ``1-5`` (or a mix, ``1-3,7``): distinct integers >= 0."""
-    seeds: list[int] = []
+class SeedRanges(Sequence[int]):
+    """Seeds given as ranges, counted without being listed: ``1-3000000000`` is 3e9 seeds
+    in a few bytes, so that the run cap can refuse it before anything is built.
+
+    Parameters
+    ----------
+    ranges : tuple of range
+        Disjoint, in the order given.
+    """
+
+    def __init__(self, ranges: tuple[range, ...]) -> None:
+        self.ranges = ranges
+
+    def __len__(self) -> int:
+        return sum(len(r) for r in self.ranges)
+
+    def __iter__(self) -> Iterator[int]:
+        return itertools.chain.from_iterable(self.ranges)
+
+    @overload
+    def __getitem__(self, i: int) -> int: ...
+    @overload
+    def __getitem__(self, i: slice) -> Sequence[int]: ...
+    def __getitem__(self, i: int | slice) -> int | Sequence[int]:
+        if isinstance(i, slice):
+            return tuple(self)[i]
+        if i < 0:
+            i += len(self)
+        for r in self.ranges:
+            if 0 <= i < len(r):
+                return r[i]
+            i -= len(r)
+        raise IndexError("seed index out of range")
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, Sequence)
+            and len(self) == len(other)
+            and all(a == b for a, b in zip(self, other, strict=False))
+        )
+
+    def __hash__(self) -> int:
+        return hash(self.ranges)
+
+    def __repr__(self) -> str:
+        return f"SeedRanges({self.ranges!r})"
+
+
+def seed_list(text: str) -> SeedRanges:
+    """argparse type: ``1,2,3`` or ``1-5`` (or a mix, ``1-3,7``): distinct integers >= 0.
+
+    The seeds are kept as ranges (:class:`SeedRanges`), never listed here: a range of
+    billions costs nothing until the run cap (:func:`finroll.studies.tuning.check_tune_size`)
+    has compared its count with the limit.
+    """
+    ranges: list[range] = []
     for part in (p.strip() for p in text.split(",")):
         lo, sep, hi = part.partition("-")
         try:
             first, last = (int(lo), int(hi)) if sep else (int(part), int(part))
         except ValueError:
             raise argparse.ArgumentTypeError(
-                f"expected seeds as 1,2,3 or 1-5, got {text!r}"
+                f"expected seeds as 1,2,3 or 1-5, got {text[:60]!r}"
             ) from None
         if first < 0 or last < first:
-            raise argparse.ArgumentTypeError(f"{part!r}: seeds are integers >= 0, low-high")
-        seeds += range(first, last + 1)
-    if len(set(seeds)) != len(seeds):
-        raise argparse.ArgumentTypeError(f"{text!r}: a seed appears twice")
-    return tuple(seeds)
+            raise argparse.ArgumentTypeError(f"{part[:60]!r}: seeds are integers >= 0, low-high")
+        ranges.append(range(first, last + 1))
+    by_start = sorted(ranges, key=lambda r: r.start)
+    for a, b in itertools.pairwise(by_start):
+        if b.start < a.stop:  # ranges sorted by start overlap iff one starts inside another
+            raise argparse.ArgumentTypeError(f"{text[:60]!r}: seed {b.start} appears twice")
+    return SeedRanges(tuple(ranges))
 
 
 def _names(text: str) -> tuple[str, ...]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from finroll.studies.tuning.fronts import at_effort, best_point, budget_point, pareto_front
 from finroll.studies.tuning.knobs import KNOBS, EffortKnob, knob_for
-from finroll.studies.tuning.tune import TuneResult, TuneSpec, run_tune
+from finroll.studies.tuning.tune import TuneResult, TuneSpec, check_tune_size, run_tune
 
 __all__ = [
     "KNOBS",
@@ -20,6 +20,7 @@ __all__ = [
     "at_effort",
     "best_point",
     "budget_point",
+    "check_tune_size",
     "knob_for",
     "pareto_front",
     "run_tune",

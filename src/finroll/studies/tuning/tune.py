@@ -19,6 +19,7 @@ grid of one scenario spreads over the workers, slowest controllers first.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,9 +36,9 @@ from finroll.studies.tuning.fronts import (
     summarize_point,
 )
 from finroll.studies.tuning.knobs import knob_for
-from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
+from finroll.sweep import MAX_RUNS, SweepConfig, read_results, run_campaign, sweep_config_from_dict
 
-__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "run_tune"]
+__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "check_tune_size", "run_tune"]
 
 #: The folders of the two campaigns inside ``OUT`` (kept when the report is rewritten).
 CAMPAIGNS = ("train", "heldout")
@@ -64,9 +65,10 @@ class TuneSpec:
         Shipped scenario name or TOML path.
     controllers : tuple of str
         Registry names with an effort knob.
-    seeds : tuple of int, optional
-        Training wave seeds (irregular seas only); None: 1, 2, 3.
-    held_out_seeds : tuple of int, optional
+    seeds : sequence of int, optional
+        Training wave seeds (irregular seas only); None: 1, 2, 3. Counted before listed
+        (a :class:`~finroll.cli.tune.SeedRanges` of billions is refused by the run cap).
+    held_out_seeds : sequence of int, optional
         Evaluation seeds (irregular seas only), disjoint from ``seeds``; None: 11, 12, 13.
     budget_rms_fin_deg : float, optional
         RMS fin angle budget [deg] for ``at_budget`` and ``tuned.toml``.
@@ -78,8 +80,8 @@ class TuneSpec:
 
     scenario: str
     controllers: tuple[str, ...]
-    seeds: tuple[int, ...] | None = None
-    held_out_seeds: tuple[int, ...] | None = None
+    seeds: Sequence[int] | None = None
+    held_out_seeds: Sequence[int] | None = None
     budget_rms_fin_deg: float | None = None
     duration_s: float | None = None
     transient_s: float | None = None
@@ -172,14 +174,45 @@ def _campaign(cfg: SweepConfig, out: Path, run: dict[str, Any], result: TuneResu
 
 
 def _seeds(spec: TuneSpec) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    train = spec.seeds or (1, 2, 3)
-    held = spec.held_out_seeds or (11, 12, 13)
+    train = tuple(spec.seeds or (1, 2, 3))
+    held = tuple(spec.held_out_seeds or (11, 12, 13))
     common = sorted(set(train) & set(held))
     if common:
+        shown = ", ".join(map(str, common[:5])) + (", ..." if len(common) > 5 else "")
         raise FinrollError(
-            f"--held-out-seeds: {common} also in --seeds; held-out seeds must be new waves"
+            f"--held-out-seeds: {len(common)} seed(s) also in --seeds ({shown}); held-out "
+            "seeds must be new waves"
         )
     return train, held
+
+
+def check_tune_size(spec: TuneSpec, points: int, max_runs: int = MAX_RUNS) -> int:
+    """The training runs of ``spec`` for ``points`` knob points; an error above ``max_runs``.
+
+    The seeds are counted (``len``), not listed, so ``--seeds 1-3000000000`` is refused at
+    once. The held-out campaign runs at most every point again on its seeds, and is
+    checked the same way.
+
+    Raises
+    ------
+    FinrollError
+        Naming the flags of ``finroll tune`` that make a campaign smaller.
+    """
+    train = len(spec.seeds) if spec.seeds is not None else 3
+    held = len(spec.held_out_seeds) if spec.held_out_seeds is not None else 3
+    for seeds, flag, what in ((train, "--seeds", "training"), (held, "--held-out-seeds", "up to")):
+        if points * seeds > max_runs:
+            runs = (
+                f"{points * seeds:,} training"
+                if what == "training"
+                else (f"up to {points * seeds:,} held-out")
+            )
+            raise FinrollError(
+                f"{flag}: {runs} runs ({points:,} knob points x {seeds:,} seeds), more than "
+                f"the limit of {max_runs:,} runs of a campaign: give fewer seeds (--seeds, "
+                "--held-out-seeds) or thin the knob grids (--points N)"
+            )
+    return points * train
 
 
 @dataclass(frozen=True)
@@ -249,10 +282,12 @@ def run_tune(
             f"--seeds: scenario {spec.scenario!r} has a {base.sea.type!r} sea, not a spectrum: "
             "its runs have no wave seeds (training and evaluation are the same runs)"
         )
+    knobs = {name: knob_for(name) for name in spec.controllers}
+    if irregular:  # counted before any seed is listed
+        check_tune_size(spec, sum(len(k.grid(True, spec.points)) for k in knobs.values()))
     train_seeds, held_seeds = _seeds(spec) if irregular else (None, None)
     resolved = base.resolve()
     order = sorted(spec.controllers, key=lambda n: (*SLOWEST_FIRST, n).index(n))
-    knobs = {name: knob_for(name) for name in spec.controllers}
     entries: dict[str, tuple[str, dict]] = {}
     value_of: dict[str, tuple[str, float]] = {}
     for name in order:
