@@ -212,3 +212,82 @@ def test_every_command_finds_the_installed_plugin(site, tmp_path):
     assert at_sea.returncode == 0, at_sea.stderr
     table = json.loads((tmp_path / "sea" / "studies.json").read_text())["at-sea"]
     assert {e["controller"] for e in table} == {"rate-damper"} and table[0]["failed"] == 0
+
+
+# Issue 19, item 4: a plugin that exits, raises or crashes when imported -------------------------
+HOSTILE_PLUGINS = {
+    "exits": ("plugin_exits", "import sys\nsys.exit(7)\n"),
+    "raises": ("plugin_raises", "raise RuntimeError('broken at import')\n"),
+    "aborts": ("plugin_aborts", "import os\nos.abort()\n"),
+}
+
+
+@pytest.fixture(scope="module")
+def hostile_site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A site folder with three installed plugins that misbehave when imported; each class
+    has a docstring, which the listing shows without importing it."""
+    root = tmp_path_factory.mktemp("hostile")
+    lines = []
+    for name, (module, body) in HOSTILE_PLUGINS.items():
+        doc = f'class C:\n    """A controller that {name} when imported."""\n'
+        (root / f"{module}.py").write_text(body + doc)
+        lines.append(f"{name} = {module}:C")
+    info = root / "finroll_hostile-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: finroll-hostile\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[finroll.controllers]\n" + "\n".join(lines) + "\n")
+    (root / "calm.toml").write_text("duration_s = 5.0\n")
+    return root
+
+
+def _one_line(done: subprocess.CompletedProcess[str]) -> str:
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert "internal error" not in lines[0], lines[0]
+    return lines[0]
+
+
+def test_the_listing_survives_plugins_that_exit_raise_or_crash_at_import(hostile_site, tmp_path):
+    listing = _finroll(hostile_site, "controllers", cwd=tmp_path)
+    assert listing.returncode == 0 and not listing.stderr, listing
+    for name in HOSTILE_PLUGINS:  # listed, with the docstring read from the source
+        line = next(ln for ln in listing.stdout.splitlines() if ln.startswith(name))
+        assert f"A controller that {name} when imported" in line
+        assert "(plugin finroll-hostile)" in line
+    assert any(ln.startswith("passive") for ln in listing.stdout.splitlines())
+
+
+@pytest.mark.parametrize(
+    ("name", "why"), [("exits", "SystemExit: 7"), ("raises", "RuntimeError: broken at import")]
+)
+def test_using_a_plugin_that_fails_at_import_is_one_line_exit_2(hostile_site, tmp_path, name, why):
+    calm = str(hostile_site / "calm.toml")
+    for argv in (
+        ["run", "--scenario", calm, "--controller", name],
+        ["compare", "--scenario", calm, "--controllers", f"pid,{name}", "--out", "o"],
+        ["controllers", name],
+    ):
+        done = _finroll(hostile_site, *argv, cwd=tmp_path)
+        line = _one_line(done)
+        assert done.returncode == 2, (argv, done.returncode, line)
+        assert f"controller {name!r} of the installed package finroll-hostile" in line
+        assert why in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_other_controllers_run_with_the_broken_plugins_installed(hostile_site, tmp_path):
+    calm = str(hostile_site / "calm.toml")
+    done = _finroll(hostile_site, "run", "--scenario", calm, "--controller", "pid", cwd=tmp_path)
+    assert done.returncode == 0 and json.loads(done.stdout)["outcome"] == "ok", done.stderr
+
+
+def test_the_docstring_is_read_without_running_a_package_init(tmp_path, monkeypatch):
+    pkg = tmp_path / "pkg19"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text(f"open({str(tmp_path / 'ran')!r}, 'w').close()\n")
+    (pkg / "ctrl.py").write_text('class K:\n    """Roll damper, 3 gains."""\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert registry.static_docstring("pkg19.ctrl:K") == "Roll damper, 3 gains."
+    assert registry.static_docstring("pkg19.ctrl:Missing") is None
+    assert registry.static_docstring("no_such_pkg_19.x:K") is None
+    assert not (tmp_path / "ran").exists() and "pkg19" not in sys.modules

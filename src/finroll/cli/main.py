@@ -99,12 +99,12 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = None) -> Any:
     """Load the scenario (with ``--estimator``) and check the names before anything runs."""
-    from finroll.controllers.registry import spec
+    from finroll.controllers.registry import loadable
     from finroll.scenario import load_scenario
 
     sc = load_scenario(scenario)
     for name in controllers:
-        spec(name)
+        loadable(name)
     return sc if estimator is None else sc.replace(estimator_name=estimator)
 
 
@@ -219,13 +219,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
-    from finroll.controllers.registry import REGISTRY, spec
+    from finroll.controllers.registry import REGISTRY, loadable
     from finroll.report.at_sea import write_studies_report
     from finroll.studies.at_sea import run_studies
 
     names, fronts = args.controllers or list(REGISTRY), fronts_of(args)
     for name in names:
-        spec(name)
+        loadable(name)
     options = run_options(args.weights, names, allow_code=args.allow_code)
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost

@@ -122,13 +122,13 @@ def _names(text: str) -> tuple[str, ...]:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """Run (or resume) the tuning campaigns and write the fronts, table, tuned.toml, JSON."""
-    from finroll.controllers.registry import spec
+    from finroll.controllers.registry import loadable
     from finroll.io import atomic_write_text, dumps_strict
     from finroll.report.tune import front_table_rows, write_tune_outputs
     from finroll.studies.tuning import TuneSpec, knob_for, run_tune
 
     for name in args.controllers:
-        spec(name)
+        loadable(name)
         knob_for(name)
     check_output_dir(args.out)
     if args.json:

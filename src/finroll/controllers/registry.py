@@ -12,10 +12,13 @@ too), and :func:`spec` accepts any ``"package.module:Class"`` (docs/writing-a-co
 
 from __future__ import annotations
 
+import ast
 import importlib
+import importlib.machinery
 import importlib.metadata
 import importlib.util
 import inspect
+import os
 import textwrap
 import warnings
 from dataclasses import dataclass
@@ -32,9 +35,11 @@ __all__ = [
     "describe",
     "load_class",
     "load_plugins",
+    "loadable",
     "make_controller",
     "register",
     "spec",
+    "static_docstring",
 ]
 
 #: The entry-point group in which installed packages declare their controllers.
@@ -70,19 +75,69 @@ class ControllerSpec:
         return [m for m in self.requires if importlib.util.find_spec(m) is None]
 
     def load(self) -> type:
-        """Import and return the controller class (what importing raises is passed on)."""
+        """Import and return the controller class.
+
+        Raises
+        ------
+        FinrollError
+            In one line, whatever importing it raised: an exception, or a ``SystemExit``
+            of a plugin that calls ``sys.exit`` when imported (it would end finroll).
+        """
         module, _, attr = self.entry_point.partition(":")
-        return getattr(importlib.import_module(module), attr)
+        try:
+            return getattr(importlib.import_module(module), attr)
+        except (Exception, SystemExit) as exc:  # importing runs the module's code
+            source = f" of the installed package {self.plugin}" if self.plugin else ""
+            raise FinrollError(
+                f"controller {self.name!r}{source} ({self.entry_point}) cannot be imported: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
 
     def headline(self) -> str:
-        """The summary; for a plugin without one, its class's first docstring line."""
+        """The summary; for a plugin without one, its class's first docstring line.
+
+        The plugin's docstring is read from its source, never imported: a plugin that exits
+        or crashes the interpreter when imported cannot take the listing down.
+        """
         if self.summary:
             return self.summary
-        try:
-            doc = inspect.getdoc(self.load()) or ""
-        except Exception as exc:  # a plugin that does not import: say so, list the others
-            return f"not usable: {type(exc).__name__}: {exc}"
-        return (doc.splitlines() or [self.entry_point])[0]
+        doc = static_docstring(self.entry_point)
+        return (doc.splitlines() or [""])[0] if doc else f"(no docstring: {self.entry_point})"
+
+
+#: Largest plugin source file read for its docstring [bytes].
+_MAX_SOURCE_BYTES = 2_000_000
+
+
+def static_docstring(entry_point: str) -> str | None:
+    """The docstring of the class ``"package.module:Class"`` read from its source file.
+
+    The module is found as the import system would find it (:class:`importlib.machinery.
+    PathFinder`, package by package) but nothing is executed: no package ``__init__``, no
+    module body. None when the source cannot be found or parsed, or has no such class.
+    """
+    module, _, attr = entry_point.partition(":")
+    locations: list[str] | None = None
+    found = None
+    parts = module.split(".")
+    try:
+        for i in range(len(parts)):
+            name = ".".join(parts[: i + 1])
+            found = importlib.machinery.PathFinder.find_spec(name, locations)
+            if found is None:
+                return None
+            locations = list(found.submodule_search_locations or [])
+        origin = found.origin if found is not None else None
+        if not origin or not origin.endswith(".py") or os.path.getsize(origin) > _MAX_SOURCE_BYTES:
+            return None
+        with open(origin, "rb") as fh:
+            tree = ast.parse(fh.read())
+    except (Exception, RecursionError):  # an unreadable or unparsable file: no docstring
+        return None
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == attr:
+            return ast.get_docstring(node)
+    return None
 
 
 def load_class(entry_point: str) -> type:
@@ -142,6 +197,23 @@ def spec(name: str) -> ControllerSpec:
         return REGISTRY[name]
     except KeyError:
         raise UnknownNameError("controller", name, REGISTRY) from None
+
+
+def loadable(name: str) -> ControllerSpec:
+    """:func:`spec`, and its class imported where its required modules are installed.
+
+    What a command calls for each controller it was given before it simulates anything: a
+    plugin that raises or exits when imported is then a one-line usage error.
+
+    Raises
+    ------
+    UnknownNameError, FinrollError
+        As :func:`spec`, and :meth:`ControllerSpec.load`.
+    """
+    found = spec(name)
+    if not found.missing():
+        found.load()
+    return found
 
 
 def load_plugins() -> list[str]:
