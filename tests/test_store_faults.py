@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from finroll.sweep.store import QUARANTINE, ResultStore, StoreWarning, have_pyarrow, parse_journal
 from finroll.sweep.tables import read_table
+from result_rows import result_row
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = [
@@ -38,15 +39,15 @@ FORMATS = [
     ),
 ]
 ROWS = [
-    {
-        "key": f"k{i:02d}",
-        "controller": "pid",
-        "seed": i,
-        "x": i / 7,
-        "y": -i * 1e-3,
-        "status": "ok" if i % 4 else "failed",
-        "error_message": "" if i % 4 else "boom",
-    }
+    result_row(
+        f"k{i:02d}",
+        controller="pid",
+        seed=i,
+        x=i / 7,
+        y=-i * 1e-3,
+        status="ok" if i % 4 else "failed",
+        error_message="" if i % 4 else "boom",
+    )
     for i in range(8)
 ]
 BY_KEY = {r["key"]: r for r in ROWS}
@@ -348,3 +349,114 @@ def test_random_fault_combinations(tmp_path_factory, faults):
         _corrupt(root / name, mode, random.Random(seed))
         touched.add(name)
     _check_after_corruption(root, fmt, files, touched)
+
+
+# Issue 19, items 7 and 13: a row is trusted for its shape, not its CRC; no part without a checksum
+def _store_of_rows(root: Path, fmt: str) -> None:
+    store = ResultStore(root, fmt, batch_rows=3)
+    for row in ROWS:
+        store.append(row)
+    store.close()
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize(
+    "line",
+    [
+        {"key": "k01"},  # the issue's line: a valid CRC, nothing but a key
+        {**ROWS[1], "status": "great"},
+        {k: v for k, v in ROWS[1].items() if k != "controller"},
+        {**ROWS[1], "rms_fin_deg": "3.0"},
+        {**ROWS[1], "roll_reduction_pct": [1.0]},
+        {**ROWS[1], "seed": -1},
+        {**ROWS[1], "sea_state": True},
+        {**ROWS[1], "heading_deg": None},
+        {k: v for k, v in ROWS[1].items() if k != "msi_pct"},
+    ],
+    ids=[
+        "key only",
+        "status",
+        "no controller",
+        "metric text",
+        "a list",
+        "seed",
+        "bool",
+        "null",
+        "ok without a metric",
+    ],
+)
+def test_a_journal_line_with_a_valid_crc_but_no_row_is_never_trusted(tmp_path, fmt, line):
+    from finroll.sweep.journal import journal_line
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    (root / "_journal-000009.jsonl").write_text(journal_line(line))  # later: it would supersede
+    store, found = _open(root, fmt)
+    rows = store.rows()
+    store.close()
+    assert len(found) == 1 and "1 unreadable line(s)" in found[0], found
+    assert set(rows) == set(BY_KEY) and all(_unaltered(r) for r in rows.values())
+    assert list((root / QUARANTINE).glob("_journal-000009.jsonl"))
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_part_without_a_checksum_in_its_name_is_quarantined(tmp_path, fmt):
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    part = sorted(root.glob("part-000001-*"))[0]
+    rows = read_table(part)
+    rows[0] = {**rows[0], "x": 1000.0}  # a rewritten number: +1000 % in the issue
+    part.unlink()
+    (root / f"part-000001.{fmt}").write_bytes(encode_table(rows, fmt))  # no checksum to fail
+    store, found = _open(root, fmt)
+    got = store.rows()
+    store.close()
+    assert len(found) == 1 and "no checksum in its name" in found[0], found
+    assert {r["key"] for r in rows}.isdisjoint(got)  # its runs will run again
+    assert all(_unaltered(r) for r in got.values())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        readonly = ResultStore(root, fmt, readonly=True).rows()
+    assert not caught and set(readonly) == set(got)  # moved aside: the reader never sees it
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_part_whose_checksum_matches_but_holds_no_row_is_quarantined(tmp_path, fmt):
+    from finroll.sweep.store import _digest
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    data = encode_table([{"key": "k01", "status": "ok"}], fmt)  # a later generation
+    (root / f"part-000009-{_digest(data)}.{fmt}").write_bytes(data)
+    store, found = _open(root, fmt)
+    rows = store.rows()
+    store.close()
+    assert len(found) == 1 and "row 0 is not a result row" in found[0], found
+    assert _unaltered(rows["k01"])
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_journal_line_written_twice_is_stored_once(tmp_path, fmt):
+    from finroll.sweep.journal import journal_line
+
+    root = tmp_path / "runs"
+    store = ResultStore(root, fmt, batch_rows=100)
+    for row in ROWS[:3]:
+        store.append(row)
+    _abandon(store)
+    journal = root / "_journal-000001.jsonl"
+    with journal.open("a") as fh:  # the same line twice, and a key written again later
+        fh.write(journal_line(ROWS[1]) + journal_line(ROWS[1]))
+    ResultStore(root, fmt).close()  # recovery: the journal becomes part 1
+    keys = _raw_keys(root)
+    assert sorted(keys) == ["k00", "k01", "k02"], keys
+    # and appended twice in one session: the part holds it once
+    root2 = tmp_path / "runs2"
+    store = ResultStore(root2, fmt, batch_rows=100)
+    for row in (ROWS[0], ROWS[1], ROWS[1]):
+        store.append(row)
+    store.close()
+    assert sorted(_raw_keys(root2)) == ["k00", "k01"]

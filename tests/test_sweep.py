@@ -30,6 +30,7 @@ from finroll.sweep import (
 from finroll.sweep.progress import Progress
 from finroll.sweep.store import ResultStore, StoreWarning, have_pyarrow, parse_journal, read_table
 from finroll.units import kn_to_ms
+from result_rows import result_row
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = [
@@ -421,16 +422,7 @@ def test_retry_failed_reruns_only_the_failed_runs(tmp_path, monkeypatch):
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_store_recovers_a_journal_left_by_a_kill(tmp_path, fmt):
     rows = [
-        {
-            "key": f"k{i}",
-            "controller": "1",
-            "seed": i,
-            "x": i / 3,
-            "y": math.nan,
-            "sea_state": None,
-            "status": "ok",
-            "error_message": "",
-        }
+        result_row(f"k{i}", controller="1", seed=i, x=i / 3, y=math.nan, sea_state=None)
         for i in range(5)
     ]
     store = ResultStore(tmp_path / "runs", fmt, batch_rows=2)
@@ -518,3 +510,21 @@ def test_cli_runs_resumes_and_writes_the_summary(tmp_path, capsys):
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sweep_main([str(cfg), "--out", str(out), "--no-progress"]) == 0
     assert "12 already stored, 0 run now" in capsys.readouterr().out
+
+
+# Issue 19, item 7: a CRC-valid line holding only a key neither supersedes a row nor breaks resume
+def test_a_key_only_journal_line_does_not_break_the_next_resume(tmp_path):
+    from finroll.sweep.journal import journal_line
+
+    cfg = _config(tmp_path, duration=30.0, seeds="[1]")
+    out = tmp_path / "out"
+    first = run_campaign(cfg, out, workers=0, progress=False)
+    before = read_table(first.results)
+    victim = before[1]["key"]
+    (out / "runs" / "_journal-000099.jsonl").write_text(journal_line({"key": victim}))
+    with pytest.warns(StoreWarning, match="1 unreadable line"):
+        again = run_campaign(cfg, out, workers=0, progress=False)
+    assert (again.ran, again.failed) == (0, 0)  # nothing lost: nothing runs again
+    _assert_same_rows(read_table(again.results), before)
+    third = run_campaign(cfg, out, workers=0, progress=False)  # and later resumes too
+    assert third.ran == 0 and len(read_table(third.results)) == len(before)

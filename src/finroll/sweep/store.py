@@ -15,37 +15,34 @@ close, journal ``g`` is written as part ``g`` (a synced temporary file renamed i
 the folder synced: a part is whole or absent) and only then deleted.
 
 Opening the store checks everything before it trusts it: a part whose bytes do not match
-its checksum or do not decode, a journal line that is not valid (garbage bytes, a failed
-CRC), and any file that is not the store's (``part-abc.parquet``, a symbolic link) are moved
-to ``_quarantine/`` with a :class:`StoreWarning`; their runs are simply missing and run
-again. A journal left by a kill becomes its part unless a valid part of the same
-generation already holds every one of its rows. So a row that reached a journal is never
-lost, and each key is stored once. The one exception is deliberate: a run re-run with
-``retry_failed`` stores a new row that supersedes the failed one, and readers keep the last
+its checksum, that has no checksum in its name (a part of an older finroll: nothing tells a
+rewritten one), that does not decode or holds a row that is not a result row, a journal
+line that is not valid (garbage bytes, a failed CRC, a JSON object that is not a result row:
+:func:`~finroll.sweep.journal.row_problem`), and any file that is not the store's
+(``part-abc.parquet``, a symbolic link) are moved to ``_quarantine/`` with a
+:class:`StoreWarning`; their runs are simply missing and run again. A journal left by a
+kill becomes its part unless a valid part of the same generation already holds every one of
+its rows; a key the journal holds twice is written once (its last line). So a row that
+reached a journal is never lost, and each key is stored once. The one exception is
+deliberate: a run re-run with ``retry_failed`` stores a new row that supersedes the failed
+one, and readers keep the last
 row of each key. A stored number that is NaN or infinite is stored as null (standard JSON).
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import re
 import secrets
 import warnings
-import zlib
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from finroll.errors import FinrollError
-from finroll.io import (
-    atomic_write_bytes,
-    dumps_strict,
-    fsync_folder,
-    open_append,
-    strict_json_value,
-)
+from finroll.io import atomic_write_bytes, fsync_folder, open_append
+from finroll.sweep.journal import clean_row, journal_line, parse_journal, row_problem
 from finroll.sweep.tables import (
     CorruptTableError,
     decode_table,
@@ -59,8 +56,11 @@ from finroll.sweep.tables import (
 __all__ = [
     "ResultStore",
     "StoreWarning",
+    "clean_row",
     "default_format",
     "have_pyarrow",
+    "journal_line",
+    "parse_journal",
     "read_table",
     "write_table",
 ]
@@ -87,52 +87,6 @@ def _digest(data: bytes) -> str:
     import hashlib
 
     return hashlib.sha256(data).hexdigest()[:16]
-
-
-def clean_row(row: dict[str, Any]) -> dict[str, Any]:
-    """``row`` with plain values: numpy scalars as Python numbers, NaN and inf as None."""
-    return strict_json_value(row)
-
-
-def journal_line(row: dict[str, Any]) -> str:
-    """The journal line of a (clean) row: CRC32 of the JSON text, a space, the JSON text."""
-    text = dumps_strict(row)
-    return f"{zlib.crc32(text.encode('utf-8')):08x} {text}\n"
-
-
-def parse_journal(data: bytes) -> tuple[list[dict[str, Any]], int]:
-    """Rows of a journal's bytes and the number of bad lines (a torn last line is not bad).
-
-    A line is good when it is UTF-8, its CRC matches (lines without one, of older
-    journals, start with ``{``) and it holds a JSON object with a ``key``.
-    """
-    lines = data.split(b"\n")  # the last item: empty, or a line that a kill cut short
-    rows, bad = [], 0
-    for i, raw in enumerate(lines):
-        row = _journal_row(raw)
-        if row is not None:
-            rows.append(row)
-        elif i < len(lines) - 1 and raw.strip():
-            bad += 1
-    return rows, bad
-
-
-def _journal_row(raw: bytes) -> dict[str, Any] | None:
-    try:
-        line = raw.decode("utf-8").strip()
-    except UnicodeDecodeError:
-        return None
-    text = line
-    if not line.startswith("{"):
-        crc, _, text = line.partition(" ")
-        if not re.fullmatch(r"[0-9a-f]{8}", crc) or int(crc, 16) != zlib.crc32(text.encode()):
-            return None
-    try:
-        row = json.loads(text)
-    except ValueError:
-        return None
-    ok = isinstance(row, dict) and isinstance(row.get("key"), str) and row["key"]
-    return row if ok else None
 
 
 class ResultStore:
@@ -246,10 +200,17 @@ class ResultStore:
     def _read_part(self, path: Path) -> list[dict[str, Any]]:
         m = _PART.fullmatch(path.name)
         assert m is not None
+        if m[2] is None:  # nothing to check it against: a rewritten file would be trusted
+            raise CorruptTableError(f"{path}: no checksum in its name (a part of an older finroll)")
         data = _read_bytes(path)
-        if m[2] is not None and _digest(data) != m[2]:
+        if _digest(data) != m[2]:
             raise CorruptTableError(f"{path}: its content does not match its checksum")
-        return decode_table(data, m[3], str(path), keyed=True)
+        rows = decode_table(data, m[3], str(path), keyed=True)
+        for i, row in enumerate(rows):
+            problem = row_problem(row)
+            if problem is not None:
+                raise CorruptTableError(f"{path}: row {i} is not a result row ({problem})")
+        return rows
 
     def _recover(self) -> list[tuple[int, list[dict[str, Any]]]]:
         """Check every file, quarantine what cannot be read, turn journals into parts.
@@ -285,7 +246,8 @@ class ResultStore:
             held = {r["key"] for _, rs in parts.get(gen, []) for r in rs}
             if rows and not {r["key"] for r in rows} <= held:
                 older = parts.pop(gen, [])
-                merged = [r for _, rs in older for r in rs] + rows
+                # a line written twice (or a key of the older part again) is stored once
+                merged = list(_keep_last([r for _, rs in older for r in rs] + rows).values())
                 new = self._write_part(gen, merged)
                 parts[gen] = [(new, merged)]
                 for old, _ in older:
@@ -332,7 +294,8 @@ class ResultStore:
         """Write the journal's rows as the next part file and start a new journal."""
         if not self._pending or self._journal is None:
             return
-        self._write_part(self._gen, self._pending)  # durable before the journal goes
+        rows = list(_keep_last(self._pending).values())  # each key once, the last row
+        self._write_part(self._gen, rows)  # durable before the journal goes
         self._journal.close()
         self._journal_path(self._gen).unlink()
         fsync_folder(self.root)
