@@ -436,3 +436,64 @@ def test_on_dask_a_killed_task_is_split_and_only_the_poison_fails(tmp_path):
     rows = _by_controller(read_table(report.results))
     assert "KilledWorker" in rows[("segv", 12.0)]["error_message"]
     assert rows[("passive", 12.0)]["status"] == rows[("pid", 12.0)]["status"] == "ok"
+
+
+# Issue 19, item 5: killing the forkserver costs at most the runs in flight -----------------------
+def _children(pid: int) -> dict[int, str]:
+    """Child pid -> command line, from /proc (Linux)."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == pid:
+                out[int(entry.name)] = (
+                    (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                )
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_killing_the_forkserver_costs_at_most_the_runs_in_flight(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        '[campaign]\nname = "fk"\nbase = "ss5"\nduration_s = 60.0\ntransient_s = 10.0\n'
+        '[axes]\nseeds = [1, 2, 3, 4, 5, 6]\ncontrollers = ["passive", "pid", "lqr"]\n'
+    )
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    argv = [sys.executable, "-m", "finroll.cli.main", "sweep", str(cfg), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*argv, "--workers", "2", "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    killed = None
+    deadline = time.monotonic() + 300
+    while killed is None and time.monotonic() < deadline and proc.poll() is None:
+        journals = list((out / "runs").glob("_journal-*.jsonl")) if (out / "runs").is_dir() else []
+        if any(j.stat().st_size > 0 for j in journals):  # rows are coming: runs are in flight
+            server = [p for p, cmd in _children(proc.pid).items() if "forkserver" in cmd]
+            if server:
+                os.kill(server[0], signal.SIGKILL)
+                killed = server[0]
+        time.sleep(0.05)
+    _, stderr = proc.communicate(timeout=600)
+    assert killed is not None, "the campaign ended before its forkserver could be killed"
+    assert "Traceback" not in stderr and "internal error" not in stderr, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "the forkserver of the local pool died" in lines[0], stderr
+    assert proc.returncode == 0, (proc.returncode, stderr)
+    rows = read_table(
+        out / "results.parquet" if (out / "results.parquet").exists() else out / "results.csv"
+    )
+    assert len(rows) == 18 and len({r["key"] for r in rows}) == 18
+    assert {r["status"] for r in rows} == {"ok"}  # the runs in flight ran again
+    again = run_campaign(cfg, out, workers=0, progress=False)
+    assert again.ran == 0 and again.total == 18

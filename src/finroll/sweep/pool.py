@@ -23,10 +23,12 @@ campaign process is gone.
 from __future__ import annotations
 
 import collections
+import contextlib
 import os
 import signal
 import threading
 import time
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection, wait
@@ -36,16 +38,29 @@ from finroll.sweep.plan import Run, Task
 from finroll.sweep.timelimit import RunTimeoutError
 from finroll.sweep.worker import run_task
 
-__all__ = ["WorkerDiedError", "WorkerPool"]
+__all__ = ["PoolError", "PoolWarning", "WorkerDiedError", "WorkerPool"]
 
 #: Times a run may kill its worker before it is failed.
 CRASH_ATTEMPTS = 2
+#: Tries to start a worker, a forkserver that died being replaced in between.
+START_ATTEMPTS = 3
 
 Outcome = tuple[tuple[Run, ...], list[dict[str, Any]] | BaseException]
 
 
 class WorkerDiedError(RuntimeError):
     """A run whose worker process died while it ran, every time it was tried."""
+
+
+class PoolError(OSError):
+    """The local pool cannot start worker processes (the campaign stops; rows are kept).
+
+    An ``OSError``: the command line reports it in one line and exits 1, as a full disk.
+    """
+
+
+class PoolWarning(UserWarning):
+    """The pool lost its forkserver and replaced it: the runs in flight run again."""
 
 
 def _watch_parent(pid: int, period: float = 1.0) -> None:
@@ -63,12 +78,22 @@ def _watch_parent(pid: int, period: float = 1.0) -> None:
 
 
 def serve(conn: Connection, parent: int) -> None:
-    """A worker process's main loop: run each task received, report starts and rows."""
+    """A worker process's main loop: run each task received, report starts and rows.
+
+    When the campaign no longer listens (its end of the pipe closed: it stopped this worker,
+    or took it for dead when its forkserver died), the worker exits at once, quietly.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _watch_parent(parent)
 
+    def send(message: tuple[Any, ...]) -> None:
+        try:
+            conn.send(message)
+        except (OSError, EOFError):  # nobody listens: nothing to report to, nothing to keep
+            os._exit(0)
+
     def started(run: Run | None) -> None:
-        conn.send(("start", None if run is None else run.key))
+        send(("start", None if run is None else run.key))
 
     while True:
         try:
@@ -78,10 +103,10 @@ def serve(conn: Connection, parent: int) -> None:
         if task is None:
             return
         try:
-            run_task(task, None, started, lambda row: conn.send(("row", row)))
-            conn.send(("done",))
-        except Exception as exc:  # outside any run: a row that does not pickle, a broken pipe
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            run_task(task, None, started, lambda row: send(("row", row)))
+            send(("done",))
+        except Exception as exc:  # outside any run: a row that does not pickle
+            send(("error", f"{type(exc).__name__}: {exc}"))
 
 
 @dataclass
@@ -117,18 +142,44 @@ class WorkerPool:
 
     def __init__(self, ctx: Any, workers: int, run_timeout: float | None = None) -> None:
         self._ctx, self._n, self._timeout = ctx, workers, run_timeout
+        self._warned = False
 
     def _start(self) -> _Worker:
-        here, there = self._ctx.Pipe()
-        proc = self._ctx.Process(
-            target=serve,
-            args=(there, os.getpid()),
-            name="finroll-sweep-worker",
-            daemon=True,
-        )
-        proc.start()
-        there.close()
-        return _Worker(proc, here)
+        """A new worker; a forkserver that died is replaced (a warning says so, once)."""
+        for attempt in range(START_ATTEMPTS):
+            here, there = self._ctx.Pipe()
+            proc = self._ctx.Process(
+                target=serve,
+                args=(there, os.getpid()),
+                name="finroll-sweep-worker",
+                daemon=True,
+            )
+            try:
+                proc.start()
+            except (EOFError, OSError) as exc:  # the forkserver is gone mid-request
+                here.close()
+                there.close()
+                if attempt == START_ATTEMPTS - 1:
+                    raise PoolError(
+                        f"cannot start a worker process ({type(exc).__name__}: {exc}); the "
+                        "runs stored so far are kept: run the same command to resume"
+                    ) from None
+                self._forkserver_lost()
+                time.sleep(0.1 * (attempt + 1))  # ensure_running then sees it dead, starts one
+                continue
+            there.close()
+            return _Worker(proc, here)
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _forkserver_lost(self) -> None:
+        if not self._warned:
+            self._warned = True
+            warnings.warn(
+                "the forkserver of the local pool died (killed?): a new one is started, and "
+                "the runs that were in flight run again",
+                PoolWarning,
+                stacklevel=2,
+            )
 
     def results(self, tasks: Sequence[Task]) -> Iterator[Outcome]:
         """Run ``tasks``; yield ``(runs, rows)`` as rows arrive, ``(runs, error)`` for failures."""
@@ -204,7 +255,8 @@ class WorkerPool:
     ) -> Iterator[Outcome]:
         """The worker died or ran late: fail or retry the run it was in, requeue the rest."""
         assert w.task is not None
-        _stop(w)
+        if _stop(w):
+            self._forkserver_lost()
         task, key = w.task, w.current
         left = tuple(r for r in task.runs if r.key not in w.finished)
         w.task = None
@@ -234,8 +286,14 @@ class WorkerPool:
             queue.appendleft(replace(task, runs=rest))
 
 
-def _stop(w: _Worker) -> None:
-    """End a worker: ask an idle one to exit, kill a busy one; wait for it."""
+def _stop(w: _Worker) -> bool:
+    """End a worker: ask an idle one to exit, kill a busy one; wait for it.
+
+    Returns True when the worker was alive although its exit had been reported: its
+    forkserver died (the forkserver reports a worker's exit, and its death reads as the
+    exit of every worker it started). Such a worker is killed by its pid, which is still
+    its own: its end of the pipe is open, so it has not exited.
+    """
     if w.proc.is_alive() and w.task is None:
         try:
             w.conn.send(None)
@@ -245,4 +303,13 @@ def _stop(w: _Worker) -> None:
     if w.proc.is_alive():
         w.proc.kill()
         w.proc.join(timeout=5.0)
+    orphan = False
+    try:
+        orphan = not w.conn.poll()  # no EOF: the worker still holds its end of the pipe
+    except (OSError, EOFError):
+        pass
+    if orphan and w.proc.pid is not None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(w.proc.pid, signal.SIGKILL)
     w.conn.close()
+    return orphan
