@@ -345,3 +345,39 @@ def test_the_spreads_are_sample_standard_deviations():
     assert point["seeds"] == 4
     one = summarize_point(rows[:1])
     assert one["roll_reduction_std_pct"] == 0.0 and one["rms_fin_std_deg"] == 0.0  # not NaN
+
+
+# Issue 19, item 8: an unreachable budget is said (exit 1), no tuned.toml that --weights rejects
+def test_an_unreachable_budget_exits_1_and_writes_no_unreadable_tuned_toml(paper_tune, capsys):
+    from finroll.tuned import load_tuned
+
+    out, args = paper_tune
+    capsys.readouterr()
+    assert main([*args, "--budget-rms-fin-deg", "1e-6"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    over = [line for line in err if "over the budget" in line]
+    assert len(over) == 2 and all("no point of its front within" in line for line in over), err
+    assert not (out / "tuned.toml").exists()  # never a file that --weights would reject
+    data = json.loads((out / "tune.json").read_text())
+    assert all(e["at_budget"] is None for e in data["controllers"].values())
+    # within reach again: tuned.toml is back, and --weights reads it
+    assert main(args) == 0
+    assert set(load_tuned(out / "tuned.toml")) == {"mpc-qp", "pid"}
+
+
+def test_a_budget_only_one_controller_meets_leaves_the_other_out(paper_tune, capsys):
+    from finroll.tuned import load_tuned
+
+    out, args = paper_tune
+    data = json.loads((out / "tune.json").read_text())
+    least = {n: min(p["rms_fin_deg"] for p in e["front"]) for n, e in data["controllers"].items()}
+    low, high = sorted(least, key=least.get)
+    if least[low] == least[high]:
+        pytest.skip("both fronts start at the same RMS fin angle")
+    budget = (least[low] + least[high]) / 2
+    capsys.readouterr()
+    assert main([*args, "--budget-rms-fin-deg", f"{budget}"]) == 1
+    err = capsys.readouterr().err
+    assert f"over the budget: {high}: no point" in err and f"{low}:" not in err.split("over")[-1]
+    assert set(load_tuned(out / "tuned.toml")) == {low}
+    assert main(args) == 0  # as it was for the other tests

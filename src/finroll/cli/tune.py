@@ -5,7 +5,9 @@
 [--scheduler ADDRESS] [--no-progress]``
 
 Registered on the main parser by :func:`add_tune_command`. Exit codes: 0 when every run ended
-ok, 1 when some did not (their points are left out of the fronts and listed), 2 for a usage
+ok, 1 when some did not (their points are left out of the fronts and listed) or when a
+controller has no front point within ``--budget-rms-fin-deg`` (it is left out of
+``tuned.toml``, which is not written when no controller is left), 2 for a usage
 error (checked before any run starts), 130 when interrupted: the runs finished are stored,
 and the same command resumes. Progress goes to stderr; the table goes to stdout unless
 ``--json -`` takes it.
@@ -161,14 +163,17 @@ def cmd_tune(args: argparse.Namespace) -> int:
             mark = "  <- best" if row[-1] else ""
             point = f"{knob} = {value:g}"
             print(f"{name:<14} {point:<20} RR {rr:6.2f} %  RMS fin {fin:5.2f} deg{mark}")
+    names = [p.name for p in written if p.name in ("tuned.toml", "tune.json", "report.html")]
     print(
         f"finroll tune: {result.ran} runs now, {result.stored} reused; wrote "
-        f"{len(written)} files to {args.out}/ (tuned.toml, tune.json, report.html)",
+        f"{len(written)} files to {args.out}/ ({', '.join(names)})",
         file=sys.stderr,
     )
     for line in result.failed:
         print(f"finroll tune: not ok: {one_line(line)}", file=sys.stderr)
-    return 1 if result.failed else 0
+    for line in result.over_budget:
+        print(f"finroll tune: over the budget: {one_line(line)}", file=sys.stderr)
+    return 1 if result.failed or result.over_budget else 0
 
 
 def add_fronts_option(p: argparse.ArgumentParser) -> None:

@@ -169,18 +169,25 @@ def _document(result: TuneResult) -> Document:
         if values
     ]
     notes += [f"not ok, left out: {line}" for line in result.failed]
+    notes += [f"over the budget: {line}" for line in result.over_budget]
     if notes:
         doc.bullets(notes)
     return doc
 
 
 def write_tune_outputs(result: TuneResult, out: str | Path) -> list[Path]:
-    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``."""
+    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``.
+
+    ``tuned.toml`` holds the controllers with a chosen point; with none (no front point of
+    any controller within the budget, or every point failed) it is not written, since a file
+    without a ``[controllers.NAME]`` table is not a tuned.toml that ``--weights`` reads.
+    """
     doc = _document(result)
     doc.attach("tune.json", dumps_strict(result.data, indent=2) + "\n")
     header = (
         f"finroll tune on {result.data['scenario']}: the chosen point of each controller.\n"
         "Read with: finroll compare ... --weights tuned.toml"
     )
-    doc.attach("tuned.toml", tuned_toml(result.tuned, header))
+    if result.tuned:
+        doc.attach("tuned.toml", tuned_toml(result.tuned, header))
     return doc.write(out, keep=CAMPAIGNS)

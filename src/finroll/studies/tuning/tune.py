@@ -101,6 +101,9 @@ class TuneResult:
         Controller name -> the options of its chosen point (``tuned.toml``).
     failed : list of str
         One line per point that had a run not end ok (left out of the fronts).
+    over_budget : list of str
+        One line per controller whose front has no point within the RMS fin budget (it is
+        left out of ``tuned``: nothing of it meets the budget).
     dropped : dict of str to list
         Controller name -> the knob values the Pareto filter dropped (the knob overdrives).
     ran, stored : int
@@ -110,6 +113,7 @@ class TuneResult:
     data: dict[str, Any]
     tuned: dict[str, dict[str, Any]]
     failed: list[str] = field(default_factory=list)
+    over_budget: list[str] = field(default_factory=list)
     dropped: dict[str, list[float]] = field(default_factory=dict)
     ran: int = 0
     stored: int = 0
@@ -339,6 +343,13 @@ def run_tune(
             at_budget = ctx.point(budget_point(fronts[name], spec.budget_rms_fin_deg), knob_name)
             if at_budget is not None:
                 at_budget["budget_rms_fin_deg"] = spec.budget_rms_fin_deg
+            elif fronts[name]:
+                least = min(p["rms_fin_deg"] for p in fronts[name])
+                result.over_budget.append(
+                    f"{name}: no point of its front within --budget-rms-fin-deg "
+                    f"{spec.budget_rms_fin_deg:g} (its least RMS fin angle is {least:.3g} deg); "
+                    "left out of tuned.toml"
+                )
         chosen = at_budget if spec.budget_rms_fin_deg is not None else best
         if chosen is not None:
             result.tuned[name] = dict(chosen["options"])
