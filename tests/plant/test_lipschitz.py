@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import optimize
 
 from finroll.errors import ParameterError
 from finroll.plant.linearize import linearize
@@ -17,8 +16,9 @@ from finroll.plant.params import preset
 def test_bound_holds_on_100k_fresh_samples(name):
     model = RollModel(preset(name))
     region = Region()
-    bound = lipschitz_bound(model, region)  # the defaults: 20,000 + 16 fit, 100,000 verify
-    assert (bound.n_fit, bound.n_verify, bound.margin, bound.Ts) == (20_016, 100_000, 1.05, 0.5)
+    bound = lipschitz_bound(model, region)  # defaults: 20,000 + 16 corners + 256 axis points
+    assert (bound.n_fit, bound.n_verify, bound.Ts) == (20_272, 100_000, 0.5)
+    assert bound.margin >= 1.0 and bound.margin_w >= 1.0  # derived, module docstring
     assert bound.holds
     # independent check: our own 100,000 samples, our own remainder from F, A and B
     rng = np.random.default_rng(12345)
@@ -56,11 +56,21 @@ def test_region_defaults_corners_and_sampler():
     assert np.all(np.abs(corners) == r.upper)
     z = r.sample(40_000, np.random.default_rng(0))
     assert np.all(np.abs(z) <= r.upper)
-    # half the points have each coordinate on a face with probability 1/2: 1/4 of all
-    # coordinates lie on the faces (binomial std 0.2 %), none of the uniform half does
+    # half the points have each coordinate on a face with probability 1/2, and then a
+    # quarter of all points each coordinate at 0 with probability 1/2: 1/4 (1 - 1/8) of
+    # all coordinates lie on the faces and 1/8 at 0 (binomial std 0.2 %); the uniform half
+    # has no coordinate on a face
     on_face = np.abs(z) == r.upper
-    assert np.mean(on_face) == pytest.approx(0.25, abs=0.01)
+    assert np.mean(on_face) == pytest.approx(0.25 * (1 - 0.125), abs=0.01)
+    assert np.mean(z == 0.0) == pytest.approx(0.125, abs=0.01)
     assert not on_face[20_000:].any()
+    # the calibration sampler: uniform in the box with coordinates at 0, never all of them
+    zs = r.sample_subspaces(40_000, np.random.default_rng(1))
+    assert np.all(np.abs(zs) < r.upper) and np.all(np.any(zs != 0.0, axis=1))
+    assert np.mean(zs == 0.0) == pytest.approx(0.5 - 1 / 64, abs=0.01)  # an all-0 row keeps 1
+    axis = r.axis_points()
+    assert axis.shape == (256, 4) and np.all(np.count_nonzero(axis, axis=1) == 1)
+    assert np.all(np.abs(axis).max(axis=0) == r.upper)
     assert r.to_dict() == {
         "phi_max_rad": r.phi_max,
         "p_max_rad_s": r.p_max,
@@ -78,27 +88,100 @@ def test_margin_scales_the_fit_and_the_verification_is_seed_plus_one():
     b2 = lipschitz_bound(model, margin=1.21, **kw)
     np.testing.assert_allclose(np.diag(b2.W), 1.1 * np.diag(b1.W), rtol=1e-6)
     assert b2.w == pytest.approx(1.1 * b1.w, rel=1e-12)
-    assert (b1.n_fit, b1.n_verify, b1.margin, b1.Ts) == (2016, 2000, 1.0, 0.5)  # + 16 corners
-    # the fit is the documented LP, solved here on the same samples: the least corner bound
-    # sum_j w_j^2 z_max,j^2 with every sample's |f~|^2 below its z' W^2 z
+    assert (b1.n_fit, b1.n_verify, b1.margin, b1.Ts) == (2272, 2000, 1.0, 0.5)  # axes, corners
+    # the fit is the documented LP on the same samples, checked without the scaled solver:
+    # every sample is within the bound (to the solver's tolerance), and no weight can be
+    # lowered: dropping each v_j by 1 % breaks some sample, so the corner bound is least
     region = b1.region
-    z = np.vstack([region.corners(), region.sample(2000, np.random.default_rng(3))])
+    z = np.vstack(
+        [region.axis_points(), region.corners(), region.sample(2000, np.random.default_rng(3))]
+    )
     r2 = np.sum(remainder(model, 0.5, z) ** 2, axis=1)
-    lp = optimize.linprog(region.upper**2, A_ub=-(z**2), b_ub=-r2, bounds=[(0, None)] * 4)
-    assert np.sum(np.diag(b1.W) ** 2 * region.upper**2) == pytest.approx(lp.fun, rel=1e-7)
+    v = np.diag(b1.W) ** 2
+    assert np.max(r2 / np.maximum((z**2) @ v, 1e-300)) <= 1 + 1e-6
+    for j in range(4):
+        lower = v.copy()
+        lower[j] *= 0.99
+        assert np.max(r2 / np.maximum((z**2) @ lower, 1e-300)) > 1.0, j
     # the verification, recomputed from fresh samples of seed + 1
     zv = b1.region.sample(2000, np.random.default_rng(4))
     rv2 = np.sum(remainder(model, 0.5, zv) ** 2, axis=1)
-    assert b1.worst_ratio_W == pytest.approx(np.max(rv2 / ((zv**2) @ np.diag(b1.W) ** 2)))
-    assert b1.worst_ratio_w == pytest.approx(np.max(rv2 / (b1.w**2 * np.sum(zv**2, axis=1))))
-    # the margin divides the worst ratios (2000 fitting samples are too few for the bound to
-    # hold: it is the 20,000 default that does, above)
+    keep = rv2 > 0
+    ratio_W = rv2[keep] / ((zv[keep] ** 2) @ np.diag(b1.W) ** 2)
+    assert b1.worst_ratio_W == pytest.approx(np.max(ratio_W))
+    assert b1.worst_ratio_w == pytest.approx(
+        np.max(rv2[keep] / (b1.w**2 * np.sum(zv[keep] ** 2, axis=1)))
+    )
+    # the margin divides the worst ratios
     assert b2.worst_ratio_W == pytest.approx(b1.worst_ratio_W / 1.21, rel=1e-6)
     assert b2.worst_ratio_w == pytest.approx(b1.worst_ratio_w / 1.21, rel=1e-9)
     d = b2.to_dict()
     assert d["holds"] is b2.holds is (b2.worst_ratio_W <= 1.0 and b2.worst_ratio_w <= 1.0)
     assert d["W_diag"] == pytest.approx(np.diag(b2.W).tolist())
-    assert d["region"] == b2.region.to_dict() and d["margin"] == 1.21
+    assert d["region"] == b2.region.to_dict() and d["margin"] == d["margin_w"] == 1.21
+
+
+# Issue 19, item 10: the margin is derived, so that a fit of 2000 samples holds its own check ----
+@pytest.mark.parametrize("name", ["paper-printed", "paper-consistent"])
+def test_a_fit_of_2000_samples_holds_on_120k_fresh_samples_for_every_seed(name):
+    model = RollModel(preset(name))
+    region = Region()
+    # an independent check set: 60,000 of the sampler and 60,000 of the coordinate planes
+    rng = np.random.default_rng(12345)
+    z = np.vstack([region.sample(60_000, rng), region.sample_subspaces(60_000, rng)])
+    lhs = np.sum(remainder(model, 0.5, z) ** 2, axis=1)
+    nonzero = lhs > 0
+    for seed in range(6):
+        bound = lipschitz_bound(model, region, n_fit=2000, n_verify=20_000, seed=seed)
+        assert bound.holds, (seed, bound.worst_ratio_W, bound.worst_ratio_w)
+        W2 = np.diag(bound.W) ** 2
+        assert np.all(lhs[nonzero] <= (z[nonzero] ** 2) @ W2), seed
+        assert np.all(lhs <= bound.w**2 * np.sum(z**2, axis=1)), seed
+        # a bound derived from its own samples, and not a vacuous one: at margin 1 the same
+        # fit fails the check on some seeds (the 2000-sample fit is exact only on its own)
+        assert 1.0 <= bound.margin < 4.0 and 1.0 <= bound.margin_w < 4.0
+
+
+@pytest.mark.parametrize("exponent", [1.0, 2.0, 4.0])
+def test_the_endpoint_bound_covers_the_supremum_99_times_in_100(exponent):
+    """Simulated coverage on tails P(rho > 1 - t) = t^a (endpoint 1), a <= 4: at a = 4 the
+    bound is exact (coverage 0.99), below it conservative; 2000 trials of 2000 samples give
+    the frequency to +-0.9 % (4 binomial standard deviations)."""
+    from finroll.plant.lipschitz import endpoint_bound
+
+    rng = np.random.default_rng(7)
+    trials = 2000
+    rho = 1.0 - rng.random((trials, 2000)) ** (1.0 / exponent)
+    covered = np.mean([endpoint_bound(r) >= 1.0 for r in rho])
+    tol = 4 * np.sqrt(0.99 * 0.01 / trials)
+    assert covered >= 0.99 - tol
+    if exponent == 4.0:  # exact there: not a bound that covers by being huge
+        assert covered <= 0.99 + tol
+    assert endpoint_bound(np.ones(15)) == np.inf  # fewer than k = 16 values: no bound
+
+
+def test_margin_1_shows_why_a_constant_margin_fails_small_fits():
+    model = RollModel(preset("paper-printed"))
+    worst = [
+        lipschitz_bound(model, n_fit=2000, n_verify=20_000, seed=s, margin=1.0).worst_ratio_W
+        for s in range(4)
+    ]
+    assert max(worst) > 1.05  # the former constant margin 1.05 does not cover a 2000 fit
+
+
+def test_a_nan_weight_never_holds():
+    bound = LipschitzBound(
+        W=np.diag([np.nan, 1.0, 1.0, 1.0]),
+        w=1.0,
+        region=Region(),
+        Ts=0.5,
+        margin=1.0,
+        n_fit=1,
+        n_verify=1,
+        worst_ratio_W=float("nan"),
+        worst_ratio_w=0.5,
+    )
+    assert bound.holds is False
 
 
 def test_remainder_is_the_map_minus_its_linear_part():

@@ -5,13 +5,39 @@ The paper splits the sampled plant as ``x+ = A x + B u + f~(x, u)`` (eq. 25) and
 W from the model itself: ``f~ = F(x, u, 0) - A x - B u`` with ``F`` the RK4 map and ``A, B``
 its Jacobians at the origin, over a stated box of states and inputs.
 
-A diagonal ``W = diag(w_j)`` is the solution of a linear programme in ``v_j = w_j^2``:
-minimise ``sum_j v_j z_max,j^2`` (the bound at the region's corner) subject to
-``sum_j v_j z_sj^2 >= |f~(z_s)|^2`` on samples ``z_s``: uniform samples of the box, its
-corners and points on its faces (the remainder grows with |z|, so the binding samples sit on
-the boundary). A scalar ``w`` (``W = w I``) is the largest observed ``|f~| / |z|``. Both are
-multiplied by a safety margin and then verified on fresh samples: the verification, not the
-fit, is what the result reports as holding.
+**The fit.** A diagonal ``W = diag(w_j)`` is the solution of a linear programme in
+``v_j = w_j^2``: minimise ``sum_j v_j z_max,j^2`` (the bound at the region's corner) subject
+to ``sum_j v_j z_sj^2 >= |f~(z_s)|^2`` on samples ``z_s``: points on each axis (where one
+term alone must carry the remainder), the box's corners, uniform samples of the box and
+points on its faces (the remainder grows with |z|, so the binding samples sit on the
+boundary). The remainder spans ten decades between the axes (``phi`` and ``p`` against the
+fin angles), so the programme is solved scaled: each ``v_j`` in units of what its axis alone
+needs, and only the samples that the axis weights do not already cover as constraints
+(every coefficient then lies in [0, 1]); unscaled, the solver's absolute tolerance let
+weights of 0 pass and the bound failed by a factor of 1e6 on some seeds. A scalar ``w``
+(``W = w I``) is the largest observed ``|f~| / |z|``.
+
+**The margin, derived.** A fit on ``n`` samples is exact on them, not on the samples it has
+not seen: at ``n = 2000`` the ratio ``rho(z) = |f~|^2 / z'W'Wz`` of fresh samples exceeded 1
+by up to 67 % at margin 1 (``n = 20000``: 0.7 %). The margin therefore comes from the
+samples, not from a constant: ``rho`` is evaluated at margin 1 on ``n`` fresh calibration
+samples (their own stream of the seed), and the margin is an upper confidence bound on the
+supremum ``rho*`` of ``rho`` over the sampling distribution, estimated from the top order
+statistics ``rho_(1) >= ... >= rho_(k)`` (``k = 16``). Near ``rho*`` the tail of the
+distribution of ``rho`` is ``P(rho > rho* - t) ~ c t^a``: ``rho`` is Lipschitz on the box
+(the plant's kinks, saturation and stall, are Lipschitz), so the set where it exceeds
+``rho* - t`` holds a cone of radius proportional to ``t`` at the maximiser, of volume
+``~ t^4`` in the 4-D box; the sampler's atoms on faces and corners only put more mass near
+``rho*``. Hence ``a <= 4``. For such a tail the top order statistics are ``rho* - c' U_(j)^(1/a)``
+with ``U_(j)`` uniform order statistics, ``U_(1) / U_(k)`` is Beta(1, k - 1), and
+``rho* <= rho_(1) + r (rho_(1) - rho_(k))`` holds with probability ``1 - delta`` for
+``r = q / (1 - q)``, ``q = (1 - delta^(1/(k-1)))^(1/a)``; with ``a = 4`` (the slowest
+approach, the widest bound), ``k = 16`` and ``delta = 0.01``, ``r = 2.535``
+(:func:`endpoint_bound`; its coverage is checked by simulation in the tests). The margin is
+that bound (at least 1), for ``W^2`` and, from the same argument, for ``w^2``. A smaller fit
+has a larger spread of its top ratios and so a larger margin: it does not fail its own check.
+Then both bounds are verified on fresh samples: the verification, not the fit, is what the
+result reports as holding.
 
 The bound is an estimate from samples, not a proof; the wave moment is not part of it, so it
 gives no guarantee against the waves (erratum E11, docs/paper.md).
@@ -19,6 +45,7 @@ gives no guarantee against the waves (erratum E11, docs/paper.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +57,7 @@ from finroll.plant.model import RollModel
 from finroll.plant.params import ShipParams
 from finroll.units import from_deg
 
-__all__ = ["LipschitzBound", "Region", "lipschitz_bound", "remainder"]
+__all__ = ["LipschitzBound", "Region", "endpoint_bound", "lipschitz_bound", "remainder"]
 
 
 @dataclass(frozen=True)
@@ -65,13 +92,38 @@ class Region:
         """Upper corner ``[phi_max, p_max, alpha_m_max, u_max]`` (SI)."""
         return np.array([self.phi_max, self.p_max, self.alpha_m_max, self.u_max])
 
-    def sample(self, n: int, rng: np.random.Generator, boundary_share: float = 0.5) -> np.ndarray:
-        """``n`` points ``z`` (shape (n, 4)): uniform in the box, a share pushed to its faces."""
+    def sample(
+        self,
+        n: int,
+        rng: np.random.Generator,
+        boundary_share: float = 0.5,
+        zero_share: float = 0.25,
+    ) -> np.ndarray:
+        """``n`` points ``z`` (shape (n, 4)): uniform in the box, a share pushed to its faces,
+        a share with coordinates set to 0 (the planes where a diagonal bound has the fewest
+        terms to carry the remainder, e.g. ``phi = p = 0`` with the fins at their limits)."""
         z = rng.uniform(-1.0, 1.0, size=(n, 4))
         n_face = int(boundary_share * n)
         on_face = rng.random((n_face, 4)) < 0.5  # each coordinate moved to a bound with p=1/2
         z[:n_face][on_face] = np.sign(z[:n_face][on_face])
+        zeroed = (rng.random((n, 4)) < 0.5) & (rng.random((n, 1)) < zero_share)
+        z[zeroed] = 0.0
         return z * self.upper
+
+    def sample_subspaces(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` points uniform in the box with a random set of coordinates (never all) set
+        to 0: a distribution without atoms whose support's closure holds every point of
+        :meth:`sample` (the calibration of the margin, module docstring)."""
+        z = rng.uniform(-1.0, 1.0, size=(n, 4))
+        keep = rng.random((n, 4)) < 0.5
+        keep[~keep.any(axis=1), 0] = True  # never the origin alone
+        return np.where(keep, z, 0.0) * self.upper
+
+    def axis_points(self, per_side: int = 32) -> np.ndarray:
+        """``per_side`` evenly spaced points on each half of each axis, shape (8 per_side, 4)."""
+        t = np.arange(1, per_side + 1) / per_side
+        t = np.concatenate([-t[::-1], t])
+        return np.vstack([np.outer(t, np.eye(4)[j]) for j in range(4)]) * self.upper
 
     def corners(self) -> np.ndarray:
         """The 16 corners of the box, shape (16, 4)."""
@@ -102,9 +154,9 @@ class LipschitzBound:
     Ts : float
         Sample time of ``F`` [s].
     margin : float
-        Factor applied to the fitted ``W^2`` and ``w^2``.
+        Factor applied to the fitted ``W^2`` (derived from calibration samples unless given).
     n_fit, n_verify : int
-        Samples used to fit and to verify.
+        Samples used to fit (axis points and corners included) and to verify.
     worst_ratio_W, worst_ratio_w : float
         Largest ``|f~|^2 / z'W'Wz`` and ``|f~|^2 / (w^2 |z|^2)`` on the fresh samples; <= 1
         means the bound held on every one of them.
@@ -119,11 +171,12 @@ class LipschitzBound:
     n_verify: int
     worst_ratio_W: float
     worst_ratio_w: float
+    margin_w: float = 1.0
 
     @property
     def holds(self) -> bool:
-        """True when both bounds held on every verification sample."""
-        return self.worst_ratio_W <= 1.0 and self.worst_ratio_w <= 1.0
+        """True when both bounds held on every verification sample (NaN never holds)."""
+        return bool(self.worst_ratio_W <= 1.0 and self.worst_ratio_w <= 1.0)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready summary."""
@@ -133,6 +186,7 @@ class LipschitzBound:
             "region": self.region.to_dict(),
             "Ts_s": self.Ts,
             "margin": self.margin,
+            "margin_w": self.margin_w,
             "n_fit": self.n_fit,
             "n_verify": self.n_verify,
             "worst_ratio_W": self.worst_ratio_W,
@@ -150,6 +204,68 @@ def remainder(model: RollModel, Ts: float, z: np.ndarray) -> np.ndarray:
     return (x_next - lin.A @ x - lin.B @ u).T
 
 
+#: Order statistics behind the margin, the tail exponent bound and the confidence level.
+_TAIL_K, _TAIL_EXPONENT, _TAIL_DELTA = 16, 4.0, 0.01
+
+
+def endpoint_bound(
+    ratios: np.ndarray,
+    k: int = _TAIL_K,
+    exponent: float = _TAIL_EXPONENT,
+    delta: float = _TAIL_DELTA,
+) -> float:
+    """Upper ``1 - delta`` confidence bound on the supremum of the distribution of ``ratios``.
+
+    ``rho_(1) + r (rho_(1) - rho_(k))`` with ``r = q / (1 - q)``,
+    ``q = (1 - delta^(1/(k-1)))^(1/exponent)``: exact for a tail ``P(rho > rho* - t) = c t^a``
+    with ``a = exponent``, conservative for a smaller ``a`` (module docstring). Needs at least
+    ``k`` finite values.
+    """
+    top = np.sort(np.asarray(ratios, dtype=float))[::-1]
+    if top.size < k or not np.all(np.isfinite(top[:k])):
+        return math.inf
+    q = (1.0 - delta ** (1.0 / (k - 1))) ** (1.0 / exponent)
+    return float(top[0] + q / (1.0 - q) * (top[0] - top[k - 1]))
+
+
+def _fit_diagonal(r2: np.ndarray, z: np.ndarray, region: Region, axis: np.ndarray) -> np.ndarray:
+    """``v = diag(W)^2`` of the scaled LP (module docstring); ``axis`` marks the axis points."""
+    zeta2 = (z / region.upper) ** 2
+    need = np.zeros(4)  # what each axis alone needs, in units of v_j z_max,j^2
+    for j in range(4):
+        on = axis & (zeta2[:, j] > 0)
+        need[j] = float(np.max(r2[on] / zeta2[on, j])) if on.any() else 0.0
+    unit = np.where(need > 0, need, max(float(need.max()), 1e-300))
+    low = np.where(need > 0, 1.0, 0.0)
+    covered = zeta2 @ (unit * low)
+    rows = r2 > covered  # samples the axis weights alone do not cover
+    y = low.copy()
+    if rows.any():
+        A = zeta2[rows] * unit / r2[rows][:, None]  # each row: sum_j A_ij y_j >= 1, A in [0, 1]
+        lp = optimize.linprog(
+            c=unit / unit.max(),
+            A_ub=-A,
+            b_ub=-np.ones(int(rows.sum())),
+            bounds=[(lo, None) for lo in low],
+            method="highs",
+        )
+        if lp.status != 0 or lp.x is None:  # pragma: no cover - feasible: y large enough
+            raise RuntimeError(f"Lipschitz LP failed: {lp.message}")
+        y = np.maximum(lp.x, low)
+    return unit * y / region.upper**2
+
+
+def _ratios(r2: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """``r2 / bound`` (0 where both are 0, inf where only the bound is; NaN stays NaN)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(bound > 0, r2 / bound, np.where(r2 > 0, np.inf, 0.0))
+    return np.where(np.isnan(bound) | np.isnan(r2), np.nan, out)
+
+
+def _worst(ratios: np.ndarray) -> float:
+    return float(np.max(ratios)) if not np.any(np.isnan(ratios)) else math.nan
+
+
 def lipschitz_bound(
     model: RollModel | ShipParams,
     region: Region | None = None,
@@ -157,7 +273,7 @@ def lipschitz_bound(
     Ts: float = 0.5,
     n_fit: int = 20_000,
     n_verify: int = 100_000,
-    margin: float = 1.05,
+    margin: float | None = None,
     seed: int = 0,
 ) -> LipschitzBound:
     """Estimate W (diagonal 4x4) and a scalar w bounding the remainder on ``region``.
@@ -171,11 +287,14 @@ def lipschitz_bound(
     Ts : float
         Sample time of the discretised map [s].
     n_fit, n_verify : int
-        Samples for the fit and for the verification (fresh, from another seed).
-    margin : float
-        Safety factor >= 1 on ``W^2`` and ``w^2``.
+        Samples for the fit (as many again calibrate the margin) and for the verification
+        (fresh, from another seed).
+    margin : float, optional
+        Factor >= 1 on ``W^2`` and ``w^2``; None: derived from the calibration samples
+        (:func:`endpoint_bound`, module docstring), one for ``W^2`` and one for ``w^2``.
     seed : int
-        Seed of the fitting samples (verification uses ``seed + 1``).
+        Seed of the fitting samples (calibration uses the stream ``[seed, 1]``,
+        verification ``seed + 1``).
 
     Returns
     -------
@@ -184,28 +303,30 @@ def lipschitz_bound(
     if isinstance(model, ShipParams):
         model = RollModel(model)
     region = Region() if region is None else region
-    if not (np.isfinite(margin) and margin >= 1.0):
-        raise ParameterError("margin", margin, "a finite number >= 1")
+    if margin is not None and not (np.isfinite(margin) and margin >= 1.0):
+        raise ParameterError("margin", margin, "a finite number >= 1, or None (derived)")
+    if not (isinstance(n_fit, int) and n_fit >= _TAIL_K):
+        raise ParameterError("n_fit", n_fit, f"an integer >= {_TAIL_K}")
     rng = np.random.default_rng(seed)
-    z = np.vstack([region.corners(), region.sample(n_fit, rng)])
+    axis = region.axis_points()
+    z = np.vstack([axis, region.corners(), region.sample(n_fit, rng)])
     r2 = np.sum(remainder(model, Ts, z) ** 2, axis=1)
-    z2 = z**2
-    lp = optimize.linprog(
-        c=region.upper**2, A_ub=-z2, b_ub=-r2, bounds=[(0, None)] * 4, method="highs"
-    )
-    if lp.status != 0:  # pragma: no cover - the LP is always feasible (v large enough)
-        raise RuntimeError(f"Lipschitz LP failed: {lp.message}")
-    assert lp.x is not None  # a solved LP has its point
-    W = np.diag(np.sqrt(margin * lp.x))
+    v = _fit_diagonal(r2, z, region, np.arange(len(z)) < len(axis))
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = float(np.sqrt(margin * np.max(r2 / np.sum(z2, axis=1))))
+        w2 = float(np.max(np.where(r2 > 0, r2 / np.sum(z**2, axis=1), 0.0)))
+    margin_w = margin
+    if margin is None:
+        zc = region.sample_subspaces(n_fit, np.random.default_rng([seed, 1]))
+        rc2 = np.sum(remainder(model, Ts, zc) ** 2, axis=1)
+        margin = max(1.0, endpoint_bound(_ratios(rc2, (zc**2) @ v)))
+        margin_w = max(1.0, endpoint_bound(_ratios(rc2, w2 * np.sum(zc**2, axis=1))))
+    assert margin_w is not None
+    W = np.diag(np.sqrt(margin * v))
+    w = float(np.sqrt(margin_w * w2))
     zv = region.sample(n_verify, np.random.default_rng(seed + 1))
     rv2 = np.sum(remainder(model, Ts, zv) ** 2, axis=1)
-    bound_W = (zv**2) @ np.diag(W) ** 2
-    bound_w = w**2 * np.sum(zv**2, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        worst_W = float(np.nanmax(np.where(bound_W > 0, rv2 / bound_W, 0.0)))
-        worst_w = float(np.nanmax(np.where(bound_w > 0, rv2 / bound_w, 0.0)))
+    worst_W = _worst(_ratios(rv2, (zv**2) @ np.diag(W) ** 2))
+    worst_w = _worst(_ratios(rv2, w**2 * np.sum(zv**2, axis=1)))
     return LipschitzBound(
         W=W,
         w=w,
@@ -216,4 +337,5 @@ def lipschitz_bound(
         n_verify=n_verify,
         worst_ratio_W=worst_W,
         worst_ratio_w=worst_w,
+        margin_w=float(margin_w),
     )
