@@ -20,7 +20,13 @@ import pytest
 from finroll.cli.sweep import main as sweep_main
 from finroll.controllers.base import StepResult
 from finroll.errors import FinrollError, ScenarioError
-from finroll.sweep import load_sweep_config, plan_runs, run_campaign, sweep_config_from_dict
+from finroll.sweep import (
+    load_sweep_config,
+    plan_runs,
+    read_results,
+    run_campaign,
+    sweep_config_from_dict,
+)
 from finroll.sweep.campaign import check_size
 from finroll.sweep.plan import count_runs
 from finroll.sweep.store import read_table
@@ -497,3 +503,38 @@ def test_killing_the_forkserver_costs_at_most_the_runs_in_flight(tmp_path):
     assert {r["status"] for r in rows} == {"ok"}  # the runs in flight ran again
     again = run_campaign(cfg, out, workers=0, progress=False)
     assert again.ran == 0 and again.total == 18
+
+
+# Issue 19, item 13: with --workers 0 a run that crashes the process costs that run only -----------
+def _sweep_cli(cfg: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT / "tests")])}
+    return subprocess.run(
+        [sys.executable, "-m", "finroll.cli.main", "sweep", str(cfg), "--out", str(out), *extra],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+
+
+def test_with_workers_0_a_segfaulting_run_costs_only_its_run(tmp_path):
+    cfg = _config(tmp_path, {"segv": {"how": "segv"}})
+    out = tmp_path / "out"
+    first = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")
+    assert first.returncode == -signal.SIGSEGV  # in this process: the crash takes it down
+    stored = {r["controller"]: r for r in read_results(out)}
+    assert set(stored) == {"passive"} and stored["passive"]["status"] == "ok"  # kept
+    second = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 1 and len(lines) == 1, second.stderr  # one failed run
+    assert "was running in the campaign process when it died" in lines[0]
+    rows = {r["controller"]: r for r in read_results(out)}
+    assert rows["segv"]["status"] == "failed"
+    assert (
+        "WorkerDiedError: the campaign process died while running this run"
+        in (rows["segv"]["error_message"])
+    )
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"
+    assert rows["passive"]["worker"] == stored["passive"]["worker"]  # not run again
+    third = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")  # settled: no crash again
+    assert third.returncode == 1 and "Traceback" not in third.stderr and not third.stderr.strip()

@@ -35,10 +35,11 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import functools
 import multiprocessing as mp
 import os
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from typing import Any, Protocol
 
@@ -92,10 +93,28 @@ class SerialBackend:
 
     def __init__(self, run_timeout: float | None = None) -> None:
         self.run_timeout = run_timeout
+        self._in_flight: Callable[[Task, Run | None], Any] | None = None
+        self._on_row: Callable[[dict[str, Any]], Any] | None = None
+
+    def attach(
+        self,
+        in_flight: Callable[[Task, Run | None], Any],
+        on_row: Callable[[dict[str, Any]], Any],
+    ) -> None:
+        """Be told before each run starts (``None``: the task's passive reference) and hand
+        each row on the moment it is made (then :meth:`results` yields no rows): a run that
+        crashes this process costs that run only (:meth:`~finroll.sweep.store.ResultStore.
+        set_in_flight`), and the rows before it are stored."""
+        self._in_flight, self._on_row = in_flight, on_row
 
     def results(self, tasks: Sequence[Task]) -> Iterator[Outcome]:
         for task in tasks:
-            yield task.runs, run_task(task, self.run_timeout)
+            if self._in_flight is None:
+                yield task.runs, run_task(task, self.run_timeout)
+                continue
+            started = functools.partial(self._in_flight, task)
+            run_task(task, self.run_timeout, started, self._on_row)
+            yield task.runs, []  # every row was handed to on_row as it was made
 
 
 @contextlib.contextmanager

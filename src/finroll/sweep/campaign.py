@@ -318,18 +318,36 @@ def _execute(
     bar: Progress,
     on_row: Callable[[dict[str, Any]], Any] | None,
 ) -> None:
+    def keep(rows: list[dict[str, Any]]) -> None:
+        for row in rows:
+            store.append(row)
+            if on_row is not None:
+                on_row(row)
+        bar.update(len(rows), failed=sum(1 for r in rows if r.get("status") != "ok"))
+
+    if isinstance(be, SerialBackend):  # runs in this process: a crash takes it down
+        be.attach(
+            lambda task, run: store.set_in_flight(_crash_rows(task, run)), lambda r: keep([r])
+        )
     outcomes = be.results(tasks)
     try:
         for runs, outcome in outcomes:
             if isinstance(outcome, BaseException):
                 message = f"{type(outcome).__name__}: {outcome}"
-                rows = [failed_row(r, message) for r in runs]
+                keep([failed_row(r, message) for r in runs])
             else:
-                rows = outcome
-            for row in rows:
-                store.append(row)
-                if on_row is not None:
-                    on_row(row)
-            bar.update(len(rows), failed=sum(1 for r in rows if r.get("status") != "ok"))
+                keep(outcome)
     finally:
         outcomes.close()  # type: ignore[attr-defined]
+
+
+def _crash_rows(task: Task, run: Run | None) -> list[dict[str, Any]]:
+    """The rows of ``run`` (None: of the task's passive reference, every run of the task)
+    should the campaign process die while it runs (``--workers 0``)."""
+    why = (
+        "WorkerDiedError: the campaign process died while running this run in it (--workers "
+        "0; a crash in the run?)"
+    )
+    if run is None:
+        return [failed_row(r, f"passive reference: {why}") for r in task.runs]
+    return [failed_row(run, why)]

@@ -7,6 +7,8 @@ Layout of ``DIR/runs/``::
     part-000001-<sha256>.parquet  earlier batches (``.csv`` where pyarrow is absent); the
     part-000002-<sha256>.parquet  name carries the first 16 hex digits of the file's SHA-256
     .lock                         held (flock) while a campaign writes here
+    _in_flight.jsonl              ``--workers 0``: the failed row of the run in flight, stored
+                                  at the next opening if the process died during the run
     _quarantine/                  files that could not be read, moved aside
 
 A row is durable once its journal line is synced, so a campaign killed at any point loses no
@@ -69,6 +71,7 @@ _PART = re.compile(r"part-(\d{6,})(?:-([0-9a-f]{16}))?\.(parquet|csv)")
 _JOURNAL = re.compile(r"_journal-(\d{6,})\.jsonl")
 _TEMPORARY = re.compile(r"\..+\.[0-9a-f]{12}\.tmp")  # io.atomic_write_bytes's, left by a kill
 QUARANTINE = "_quarantine"
+IN_FLIGHT = "_in_flight.jsonl"  # the failed rows of the runs in flight in this process
 
 
 class StoreWarning(UserWarning):
@@ -139,6 +142,7 @@ class ResultStore:
         self._pending: list[dict[str, Any]] = []
         self._gen = max((g for g, _ in parts), default=0) + 1
         self._journal = open_append(self._journal_path(self._gen))
+        self._settle_in_flight()
 
     # Opening -----------------------------------------------------------------------------
     def _readonly_open(self) -> None:
@@ -222,7 +226,9 @@ class ResultStore:
         for entry in sorted(os.listdir(self.root)):
             path = self.root / entry
             regular = path.is_file() and not path.is_symlink()
-            if (entry == ".lock" and regular) or (entry == QUARANTINE and _real_dir(path)):
+            if (entry in (".lock", IN_FLIGHT) and regular) or (
+                entry == QUARANTINE and _real_dir(path)
+            ):
                 continue
             if _TEMPORARY.fullmatch(entry) and regular:
                 path.unlink()  # a write that a kill interrupted: never renamed, never used
@@ -270,6 +276,42 @@ class ResultStore:
         atomic_write_bytes(path, data, follow_symlinks=False)  # synced, and so is the folder
         return path
 
+    # Runs in flight in this process (``--workers 0``) ---------------------------------------
+    def set_in_flight(self, rows: list[dict[str, Any]] | None) -> None:
+        """Record the rows to store if this process dies during the runs they are of.
+
+        A run in this process (``--workers 0``) that crashes it (a segfault in a solver)
+        takes the process with it. Before each such run the campaign leaves here the failed
+        row the run gets in that case (written whole and synced); the next opening of the
+        store appends it unless the run's own row got stored, so a crash costs that run
+        only, and a resume does not run it into the crash again. None: nothing in flight.
+        """
+        path = self.root / IN_FLIGHT
+        if not rows:
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
+            return
+        text = "".join(journal_line(clean_row(r)) for r in rows)
+        atomic_write_bytes(path, text.encode("utf-8"), follow_symlinks=False)
+
+    def _settle_in_flight(self) -> None:
+        path = self.root / IN_FLIGHT
+        if not path.is_file() or path.is_symlink():
+            return
+        rows, _ = parse_journal(_read_bytes(path))
+        for row in rows:
+            if row["key"] not in self._stored and row["key"] not in _keep_last(self._pending):
+                warnings.warn(
+                    f"{row['controller']} ({row['key']}): was running in the campaign process "
+                    "when it died (a crash in the run?); stored as failed, --retry-failed runs "
+                    "it again",
+                    StoreWarning,
+                    stacklevel=3,
+                )
+                self.append(row)
+        path.unlink()
+        fsync_folder(self.root)
+
     # Writing -----------------------------------------------------------------------------
     def rows(self) -> dict[str, dict[str, Any]]:
         """Every stored row by key (the last row of a key wins)."""
@@ -310,6 +352,7 @@ class ResultStore:
             return
         try:
             self.flush()
+            self.set_in_flight(None)
         finally:
             self._journal.close()
             path = self._journal_path(self._gen)
