@@ -538,3 +538,27 @@ def test_with_workers_0_a_segfaulting_run_costs_only_its_run(tmp_path):
     assert rows["passive"]["worker"] == stored["passive"]["worker"]  # not run again
     third = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")  # settled: no crash again
     assert third.returncode == 1 and "Traceback" not in third.stderr and not third.stderr.strip()
+
+
+# Issue 19, item 13: the Dask backend enforces --run-timeout in a remote worker -------------------
+def test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run(tmp_path):
+    pytest.importorskip("dask")
+    distributed = pytest.importorskip("distributed")
+    cfg = _config(tmp_path, {"sleepy": {"how": "sleep"}, "stuck": {"how": "stuck"}})
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        start = time.monotonic()
+        report = run_campaign(cfg, tmp_path / "out", client=client, progress=False, run_timeout=20.0)
+        took = time.monotonic() - start
+    rows = _by_controller(read_table(report.results))
+    assert report.backend == "dask" and report.ran == 4 and report.failed == 2
+    for label in ("sleepy", "stuck"):  # a remote worker: its child interpreter was stopped
+        message = rows[(label, 18.0)]["error_message"]
+        assert "RunTimeoutError: the run took longer than 20 s" in message, message
+    assert rows[("passive", 18.0)]["status"] == rows[("pid", 18.0)]["status"] == "ok"
+    assert rows[("pid", 18.0)]["rms_roll_ss_deg"] > 0
+    assert took < 300  # not two hours of sleep

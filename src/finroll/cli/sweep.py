@@ -191,7 +191,8 @@ def add_sweep_command(subparsers: Any) -> argparse.ArgumentParser:
         type=_seconds,
         metavar="S",
         help="fail a run that takes longer than S seconds (default: the config's "
-        "campaign.run_timeout_s, else no limit; not enforced on Dask)",
+        "campaign.run_timeout_s, else no limit; on Dask each task then runs in child "
+        "interpreters)",
     )
     p.add_argument(
         "--max-runs",

@@ -27,8 +27,10 @@ the Dask config), which the client picks up. A task whose workers keep dying
 (``KilledWorker``) is split into its runs, submitted one after the other, so that the run
 that kills its workers fails and the others of its task do not (other tasks that shared a
 dying worker count it against Dask's ``distributed.scheduler.allowed-failures``). Dask runs
-tasks in worker threads, where no alarm can interrupt a run:
-the run time limit is not enforced there.
+tasks in worker threads, where no alarm can interrupt a run, so with a run time limit each
+task runs in child interpreters of its Dask worker, killed at the limit
+(:mod:`finroll.sweep.isolated`): the limit holds as on the local pool, for the price of
+starting an interpreter per task.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ __all__ = [
     "SerialBackend",
     "WorkerDiedError",
     "check_scheduler_address",
+    "run_remote",
 ]
 
 #: Environment variables set to "1" (when unset) for local workers.
@@ -216,6 +219,10 @@ class DaskBackend:
     client : distributed.Client, optional
         An existing client (e.g. of a ``LocalCluster``), used and left open.
 
+    run_timeout : float, optional
+        Time limit of each run [s]: each task then runs in child interpreters of its worker
+        (:func:`~finroll.sweep.isolated.run_isolated`), the child of a run past it killed.
+
     Notes
     -----
     Every worker needs finroll (same version) installed: tasks are sent by reference.
@@ -223,7 +230,10 @@ class DaskBackend:
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, client: Any = None) -> None:
+    def __init__(
+        self, address: str | None = None, client: Any = None, run_timeout: float | None = None
+    ) -> None:
+        self.run_timeout = run_timeout
         try:
             import distributed
         except ImportError:
@@ -244,7 +254,8 @@ class DaskBackend:
         self.workers = max(1, sum(client.nthreads().values()))
 
     def results(self, tasks: Sequence[Task]) -> Iterator[Outcome]:
-        futures = self.client.map(run_task, list(tasks), pure=False)
+        limit = [self.run_timeout] * len(tasks)
+        futures = self.client.map(run_remote, list(tasks), limit, pure=False)
         index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         pending = dict(zip(index, futures, strict=True))
         left: dict[str, collections.deque[Run]] = {}  # a single's key -> runs of its task left
@@ -252,7 +263,7 @@ class DaskBackend:
 
         def submit_next(task: Task, runs: collections.deque[Run]) -> None:
             single = replace(task, runs=(runs.popleft(),))
-            new = self.client.submit(run_task, single, pure=False)
+            new = self.client.submit(run_remote, single, self.run_timeout, pure=False)
             index[new.key], pending[new.key], left[new.key] = single, new, runs
             done.add(new)
 
@@ -280,6 +291,15 @@ class DaskBackend:
         """Close the client if this backend made it."""
         if self._own:
             self.client.close()
+
+
+def run_remote(task: Task, run_timeout: float | None) -> list[dict[str, Any]]:
+    """What a Dask worker runs: the task here, or with a limit in child interpreters."""
+    if run_timeout is None:
+        return run_task(task)
+    from finroll.sweep.isolated import run_isolated
+
+    return run_isolated(task, run_timeout)
 
 
 def _cpu_count() -> int:

@@ -165,7 +165,7 @@ def _backend(
     run_timeout: float | None,
 ) -> Backend:
     if client is not None or scheduler is not None:
-        return DaskBackend(scheduler, client)
+        return DaskBackend(scheduler, client, run_timeout)
     if workers == 0:
         return SerialBackend(run_timeout)
     return ProcessBackend(workers, start_method, run_timeout)
@@ -231,7 +231,8 @@ def run_campaign(
     run_timeout : float, optional
         Time limit of each run [s] (controller build and simulation); default the config's
         ``campaign.run_timeout_s``; none when both are None. A run past it fails with
-        ``RunTimeoutError``. Not enforced on Dask.
+        ``RunTimeoutError`` (on Dask too: each task then runs in child interpreters of its
+        worker, :mod:`finroll.sweep.isolated`).
     max_runs : int
         Refuse a campaign of more runs (:data:`MAX_RUNS`).
     task_runs : int, optional

@@ -1,7 +1,8 @@
 """A local pool of worker processes that reports each run as it starts and each row as it ends.
 
 Each worker runs one task at a time (:func:`~finroll.sweep.worker.run_task`) and sends back
-``("start", key)`` before each run (``key`` None for the passive reference), ``("row", row)``
+``("ready",)`` once it is up, ``("start", key)`` before each run (``key`` None for the
+passive reference), ``("row", row)``
 when a run is done and ``("done",)`` at the end of the task. The pool therefore knows, at
 every moment, which run each worker is in, and a row is handed on (and stored) the moment it
 exists, not when its task ends. That isolates the two ways a run can take a worker down:
@@ -44,6 +45,9 @@ __all__ = ["PoolError", "PoolWarning", "WorkerDiedError", "WorkerPool"]
 CRASH_ATTEMPTS = 2
 #: Tries to start a worker, a forkserver that died being replaced in between.
 START_ATTEMPTS = 3
+#: Time a new worker may take to say it is ready, beyond the run time limit [s] (a child
+#: interpreter of :mod:`finroll.sweep.isolated` imports finroll and CasADi first).
+STARTUP_S = 120.0
 
 Outcome = tuple[tuple[Run, ...], list[dict[str, Any]] | BaseException]
 
@@ -95,6 +99,7 @@ def serve(conn: Connection, parent: int) -> None:
     def started(run: Run | None) -> None:
         send(("start", None if run is None else run.key))
 
+    send(("ready",))
     while True:
         try:
             task = conn.recv()
@@ -116,6 +121,7 @@ class _Worker:
     task: Task | None = None
     current: str | None = None  # key of the run in progress (None: the reference)
     since: float = 0.0
+    ready: bool = False  # it has said so: its interpreter is up (the limit counts from then)
     finished: set[str] = field(default_factory=set)
 
 
@@ -218,13 +224,18 @@ class WorkerPool:
             for w in workers:
                 _stop(w)
 
+    def _limit(self, w: _Worker) -> float:
+        assert self._timeout is not None
+        return self._timeout if w.ready else self._timeout + STARTUP_S
+
     def _wait_time(self, busy: list[_Worker]) -> float | None:
         if self._timeout is None:
             return None
-        return max(0.0, min(w.since + self._timeout for w in busy) - time.monotonic()) + 0.005
+        due = min(w.since + self._limit(w) for w in busy)
+        return max(0.0, due - time.monotonic()) + 0.005
 
     def _late(self, w: _Worker) -> bool:
-        return self._timeout is not None and time.monotonic() - w.since > self._timeout
+        return self._timeout is not None and time.monotonic() - w.since > self._limit(w)
 
     def _receive(self, w: _Worker) -> Iterator[Outcome]:
         assert w.task is not None
@@ -233,7 +244,9 @@ class WorkerPool:
                 msg = w.conn.recv()
             except (EOFError, OSError):  # the worker is gone: its sentinel says how
                 return
-            if msg[0] == "start":
+            if msg[0] == "ready":  # the start of its interpreter is not the run's time
+                w.ready, w.since = True, time.monotonic()
+            elif msg[0] == "start":
                 w.current, w.since = msg[1], time.monotonic()
             elif msg[0] == "row":
                 run = next(r for r in w.task.runs if r.key == msg[1]["key"])
