@@ -103,6 +103,32 @@ _PACKAGE_TESTS: dict[str, tuple[str, tuple[str, ...]]] = {
         ),
     ),
 }
+_STORE = ("tests/test_store_faults.py", "tests/test_sweep_rows.py")
+_POOL = ("tests/test_sweep_reliability.py", "tests/test_sweep_rows.py")
+_CONFIG = (
+    "tests/fuzz/test_fuzz_sweep_config.py",
+    "tests/test_sweep_reliability.py",
+    "tests/test_sweep.py",
+)
+#: Modules of a package tested by a part of its tests (the files that exercise them; the
+#: others add minutes per surviving mutant and kill nothing more).
+_MODULE_TESTS: dict[str, tuple[str, ...]] = {
+    "sweep-tables": _STORE,
+    "sweep-journal": _STORE,
+    "sweep-store": ("tests/test_store_faults.py", "tests/test_sweep.py"),
+    "sweep-config": _CONFIG,
+    "sweep-checks": _CONFIG,
+    "sweep-plan": ("tests/test_sweep.py", "tests/fuzz/test_fuzz_sweep_config.py"),
+    "sweep-pool": _POOL,
+    "sweep-backends": _POOL,
+    "sweep-timelimit": _POOL,
+    "sweep-worker": _POOL,
+    "sweep-isolated": _POOL,
+    "sweep-summary": ("tests/test_sweep.py", "tests/test_sweep_rows.py"),
+    "sweep-progress": ("tests/test_sweep.py", "tests/test_sweep_rows.py"),
+    "sweep-campaign": ("tests/test_sweep.py", "tests/test_sweep_reliability.py"),
+    "tuning-tune": ("tests/test_tune.py",),
+}
 #: group name -> its module short names (``python tools/mutate.py sweep`` runs them all).
 GROUPS: dict[str, list[str]] = {}
 for _group, (_folder, _tests) in _PACKAGE_TESTS.items():
@@ -111,7 +137,7 @@ for _group, (_folder, _tests) in _PACKAGE_TESTS.items():
             continue  # simulation/metrics.py is "metrics" above, with its own tests
         _short = f"{_group}-{_file.stem}"
         _dotted = ".".join(("finroll", *Path(_folder).parts, _file.stem))
-        MODULES[_short] = (_dotted, _tests)
+        MODULES[_short] = (_dotted, _MODULE_TESTS.get(_short, _tests))
         GROUPS.setdefault(_group, []).append(_short)
 
 _NEGATE = {
