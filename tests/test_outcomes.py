@@ -372,3 +372,72 @@ def test_an_integrator_growth_that_overflows_is_infinite():
     )
     r = simulate(Passive(sc.control_problem()), sc)
     assert r.outcome == "diverged" and "integrator is unstable" in r.error
+
+
+# Issue 19, item 13: a stiff plant's numerical warnings are reported with the run, not printed --
+STIFF = "duration_s = 20.0\n[initial]\nroll0_deg = 12.0\n[plant.overrides]\ninertia = 1e3\n"
+
+
+def test_numerical_warnings_of_a_stiff_plant_go_to_the_run_not_to_stderr(tmp_path):
+    import warnings
+
+    path = tmp_path / "stiff.toml"
+    path.write_text(STIFF)
+    with warnings.catch_warnings(record=True) as escaped:
+        warnings.simplefilter("always")
+        cmp = run_comparison(str(path), ["pid", "lqr"])
+    assert not [w for w in escaped if issubclass(w.category, RuntimeWarning)], escaped
+    assert cmp.reference.outcome == "diverged"  # the stiff plant: its own outcome, reported
+    pid, lqr = cmp.runs["pid"], cmp.runs["lqr"]
+    assert pid.outcome == lqr.outcome == "failed"
+    assert "(numerical warnings: RuntimeWarning: divide by zero encountered in log" in pid.error
+    assert "pid.py:" in pid.error
+    assert "RuntimeWarning: invalid value encountered in cast" in lqr.error
+    assert "\n" not in pid.error and "\n" not in lqr.error
+
+
+def test_the_command_line_prints_one_line_per_run_and_no_warning(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    path = tmp_path / "stiff.toml"
+    path.write_text(STIFF)
+    env = {**os.environ, "PYTHONPATH": str(root / "src")}
+    for name in ("pid", "lqr"):
+        json_out = ["--controller", name, "--json", str(tmp_path / f"{name}.json")]
+        done = subprocess.run(
+            [sys.executable, "-m", "finroll.cli.main", "run", "--scenario", str(path), *json_out],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 1, done.stderr
+        assert len(lines) == 2 and all(line.startswith("finroll run: ") for line in lines), lines
+        assert lines[0].startswith(f"finroll run: {name}: ") and "numerical warnings" in lines[0]
+
+
+def test_a_run_that_ends_ok_keeps_its_warnings_in_its_notes():
+    class Noisy:
+        """Fins at zero; a numpy warning at every step (0 / 0)."""
+
+        def __init__(self, problem: ControlProblem) -> None:
+            self.Ts = problem.Ts
+
+        def reset(self, x0, t0=0.0):
+            pass
+
+        def step(self, x, t):
+            np.float64(0.0) / np.float64(0.0)
+            return StepResult(0.0)
+
+    short = load_scenario("paper").replace(duration=10.0, transient=2.0, weights=None)
+    run = run_comparison(short, Noisy).runs["Noisy"]
+    assert run.outcome == "ok" and math.isfinite(run.metrics["rms_roll_deg"])
+    note = run.notes["numerical warnings"]
+    assert note.startswith("RuntimeWarning: invalid value encountered in scalar divide")
+    assert note.count("RuntimeWarning") == 1  # once per place, not once per step

@@ -25,6 +25,7 @@ from finroll.errors import FinrollError
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import SimResult, simulate
 from finroll.simulation.metrics import compute_metrics, metric_notes, timing_summary
+from finroll.simulation.numerical_warnings import NumericalWarnings
 from finroll.simulation.outcome import FAILED, OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
 from finroll.tuned import with_scenario_weights
@@ -208,13 +209,15 @@ def _run_one(
 
     ``strict`` (a comparison): a FinrollError of the build (a bad option or value) is raised;
     any other exception of the build (a missing solver, even a SystemExit) is the run's error;
-    the run itself needs no guard (the harness turns a controller's failure into the run's
-    outcome). Not strict (a sweep): every ``Exception`` of the build, the run or its
-    evaluation is the run's error; a ``BaseException`` that is not one (KeyboardInterrupt,
-    the SystemExit of a SIGTERM) is passed on.
+    the run needs no guard (the harness makes a controller's failure the run's outcome). Not
+    strict (a sweep): every ``Exception`` of the build, the run or its evaluation is the run's
+    error; a ``BaseException`` that is not one (KeyboardInterrupt, a SIGTERM's SystemExit)
+    is passed on. RuntimeWarnings go to the run's error or notes, never to stderr.
     """
+    seen = NumericalWarnings()
     try:
-        controller = request.build(resolved.problem)
+        with seen:
+            controller = request.build(resolved.problem)
     except KeyboardInterrupt:
         raise
     except BaseException as exc:
@@ -222,16 +225,21 @@ def _run_one(
         not_a_failure = not strict and not isinstance(exc, Exception)  # a SIGTERM's exit
         if user_error or not_a_failure:
             raise
-        error = f"{type(exc).__name__} in the build: {exc}"
+        error = f"{type(exc).__name__} in the build: {exc}" + seen.suffix()
         return _not_run(request.label, "not built", error, exc, reference)
     try:
-        result = simulate(controller, resolved, progress=progress, memory_limit_gb=memory_limit_gb)
-        return _evaluated(request.label, result, reference)
+        with seen:
+            result = simulate(
+                controller, resolved, progress=progress, memory_limit_gb=memory_limit_gb
+            )
+            run = _evaluated(request.label, result, reference)
     except Exception as exc:
         if strict:
             raise
-        error = f"{type(exc).__name__}: {exc}"
+        error = f"{type(exc).__name__}: {exc}" + seen.suffix()
         return _not_run(request.label, "no result", error, exc, reference)
+    seen.add_to(run.notes)
+    return run
 
 
 def _evaluated(label: str, result: SimResult, reference: SimResult) -> ControllerRun:
