@@ -460,3 +460,22 @@ def test_a_journal_line_written_twice_is_stored_once(tmp_path, fmt):
         store.append(row)
     store.close()
     assert sorted(_raw_keys(root2)) == ["k00", "k01"]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_rewritten_part_that_still_decodes_fails_its_checksum(tmp_path, fmt):
+    """Issue 19, item 6: a part rewritten as a valid table of valid rows (a number changed,
+    e.g. a roll reduction of +1000 %) is caught by its checksum alone."""
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    part = sorted(root.glob("part-000001-*"))[0]
+    rows = read_table(part)
+    rows[0] = {**rows[0], "roll_reduction_pct": 1000.0}
+    part.write_bytes(encode_table(rows, fmt))  # same name, other content
+    store, found = _open(root, fmt)
+    got = store.rows()
+    store.close()
+    assert len(found) == 1 and "does not match its checksum" in found[0], found
+    assert rows[0]["key"] not in got and all(_unaltered(r) for r in got.values())

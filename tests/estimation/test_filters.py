@@ -132,3 +132,39 @@ def test_unknown_estimator_name_is_one_clear_error() -> None:
 
     with pytest.raises(UnknownNameError, match="kalmann"):
         make_estimator(_resolved("paper"), "kalmann")
+
+
+# Issue 19, item 6: the delay compensation, against the filter model's own noise-free motion -----
+def _exact_motion(model, delay: int, steps: int, seed: int):
+    """States X_k of ``X_k = A X_(k-1) + B u_k`` (u_k: the command over (t_(k-1), t_k]) from
+    a rest state, random commands, and the measurements ``y_k = C X_(k-delay)``."""
+    rng = np.random.default_rng(seed)
+    u = rng.uniform(-0.3, 0.3, steps + 1)
+    X = np.zeros((steps + 1, model.n))
+    for k in range(1, steps + 1):
+        X[k] = model.A @ X[k - 1] + model.B * u[k]
+    y = np.array([model.C @ X[max(k - delay, 0)] for k in range(steps + 1)])
+    return X, y, u
+
+
+@pytest.mark.parametrize("delay", [1, 5, 20])
+def test_a_delayed_filter_estimates_the_current_state_of_its_own_model(delay: int) -> None:
+    """With no noise, the delayed filter on the motion of its own model estimates the state
+    *now* (not ``delay`` samples ago) to rounding once its start transient has decayed: the
+    correction uses the command over the measured sample (the oldest kept), the forecast
+    the commands since (each with its ``B u``). Using the newest command in the correction,
+    or forecasting without ``B u``, leaves an error of the size of the commands' effect."""
+    from finroll.estimation.kalman import KalmanFilter
+
+    rs = _resolved("paper", **SENSORS)
+    model = make_estimator(rs, "kalman").model
+    X, y, u = _exact_motion(model, delay, 400, seed=1)
+    kf = KalmanFilter(model, delay)
+    kf.reset(np.zeros(3))
+    est = np.array([kf.update(y[k], u[k], k * model.Ts).x[:3] for k in range(len(u))])
+    scale = np.abs(X[:, :3]).max(axis=0)  # the commands move every state
+    err = np.abs(est[200:] - X[200:, :3]).max(axis=0)
+    assert np.all(scale > 0) and np.all(err <= 1e-6 * scale), (err, scale)
+    # the same filter without delay compensation, for scale: it reports the old state
+    stale = np.abs(np.array([yk[:3] for yk in y[200:]]) - X[200:, :3]).max(axis=0)
+    assert np.all(stale > 1e3 * err)
