@@ -479,3 +479,19 @@ def test_a_rewritten_part_that_still_decodes_fails_its_checksum(tmp_path, fmt):
     store.close()
     assert len(found) == 1 and "does not match its checksum" in found[0], found
     assert rows[0]["key"] not in got and all(_unaltered(r) for r in got.values())
+
+
+# Issue 19, item 6: the tables module's survivors --------------------------------------------------
+def test_table_values_round_trip_and_bad_tables_name_what_is_wrong():
+    from finroll.sweep.tables import CorruptTableError, as_float, decode_table, encode_table
+
+    assert math.isnan(as_float(None)) and as_float(2) == 2.0 and as_float(-1.5) == -1.5
+    rows = [{"key": "a", "flag": True, "other": False, "n": 3, "x": 0.25, "s": "True!"}]
+    assert decode_table(encode_table(rows, "csv"), "csv") == rows  # bools, ints, floats, text
+    with pytest.raises(CorruptTableError, match=r"t\.csv: no valid header line"):
+        decode_table(b"key,x,x\na,1,2\n", "csv", "t.csv")  # a column named twice
+    with pytest.raises(CorruptTableError, match="line 3 has 1 fields, the header 2"):
+        decode_table(b"key,x\na,1\nb\n", "csv", "t.csv")
+    if have_pyarrow():
+        with pytest.raises(CorruptTableError, match=r"t.parquet: not a readable Parquet file \("):
+            decode_table(b"PAR1 not really", "parquet", "t.parquet")

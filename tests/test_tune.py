@@ -381,3 +381,36 @@ def test_a_budget_only_one_controller_meets_leaves_the_other_out(paper_tune, cap
     assert f"over the budget: {high}: no point" in err and f"{low}:" not in err.split("over")[-1]
     assert set(load_tuned(out / "tuned.toml")) == {low}
     assert main(args) == 0  # as it was for the other tests
+
+
+# Issue 19, item 6: the fronts module's survivors: ties, boundaries, two seeds ------------------
+def test_pareto_front_at_ties_keeps_one_point_per_fin_and_strictly_rising_rr():
+    # saturated knob values give identical runs: equal RMS fin and equal roll reduction
+    assert pareto_front([_pt(2, 7), _pt(2, 7), _pt(1, 3)]) == [_pt(1, 3), _pt(2, 7)]
+    # at the same RMS fin the better roll reduction is kept, whatever the order given
+    assert pareto_front([_pt(2, 5), _pt(2, 7)]) == [_pt(2, 7)]
+    assert pareto_front([_pt(2, 7), _pt(2, 5)]) == [_pt(2, 7)]
+    # the same roll reduction for more fin is dominated (the documented strict rise)
+    assert pareto_front([_pt(1, 5), _pt(2, 5), _pt(3, 6)]) == [_pt(1, 5), _pt(3, 6)]
+
+
+def test_a_budget_and_an_effort_on_the_boundary_are_within():
+    front = [_pt(1.0, 4.0), _pt(3.0, 10.0)]
+    assert budget_point(front, 3.0) == _pt(3.0, 10.0)  # "within" the budget includes it
+    assert at_effort(front, 1.0) == pytest.approx(4.0)  # the front's own end points
+    assert at_effort(front, 3.0) == pytest.approx(10.0)
+    assert at_effort([_pt(2.0, 6.0)], 2.0) == pytest.approx(6.0)  # one point: its own fin
+
+
+def test_the_spread_of_two_seeds_is_their_sample_standard_deviation():
+    import statistics
+
+    from finroll.studies.tuning.fronts import FRONT_METRICS, summarize_point
+
+    rows = [
+        {**dict.fromkeys(FRONT_METRICS, 0.5), "roll_reduction_pct": a, "rms_fin_deg": b}
+        for a, b in ((10.0, 2.0), (14.0, 3.0))
+    ]
+    point = summarize_point(rows)
+    assert point["roll_reduction_std_pct"] == pytest.approx(statistics.stdev([10.0, 14.0]))
+    assert point["rms_fin_std_deg"] == pytest.approx(statistics.stdev([2.0, 3.0]))
