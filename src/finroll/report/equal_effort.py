@@ -18,6 +18,7 @@ from finroll.studies.tuning.fronts import FRONT_METRICS, at_effort
 
 __all__ = [
     "EQUAL_EFFORT_DEG",
+    "METRIC_RANGES",
     "add_equal_effort_section",
     "check_fronts",
     "equal_effort_rows",
@@ -29,7 +30,7 @@ EQUAL_EFFORT_DEG = (5.0, 10.0)
 
 
 #: Allowed range of each front metric (a finroll tune JSON never holds another value).
-_RANGES = {
+METRIC_RANGES = {
     "roll_reduction_pct": (-math.inf, 100.0),  # 100 %: no roll left; below 0: worse than passive
     "rms_fin_deg": (0.0, math.inf),
     "rms_fin_rate_deg_s": (0.0, math.inf),
@@ -44,7 +45,7 @@ def _number(value: Any, where: str, key: str, required: bool) -> float:
     """A metric as a float (NaN for null where allowed), in its range, else a one-line error."""
     if value is None and not required:
         return math.nan
-    lo, hi = _RANGES[key]
+    lo, hi = METRIC_RANGES[key]
     if (
         isinstance(value, bool)
         or not isinstance(value, int | float)
