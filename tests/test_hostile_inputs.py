@@ -11,7 +11,8 @@ stderr lines and what it left behind are classified:
 * ``hang``: no end within the case's time limit (the process is killed);
 * ``silent``: exit 0 (or a value returned) where an error was due, or a result that is
   wrong (a rewritten number read back, a module imported that should not have been);
-* ``wrong``: another exit code than promised, or a line that does not name the cause.
+* ``wrong``: another exit code than promised, or a line that does not name the cause (the
+  case's needle, in any case).
 
 ``pytest tests/test_hostile_inputs.py`` asserts ``ok`` for every case. ``python
 tests/test_hostile_inputs.py`` runs them all and prints the tally by item and outcome; with
@@ -94,7 +95,7 @@ def classify(case: Case, res: Result) -> tuple[str, str]:
     stray = [line for line in lines if not line.startswith("finroll")]
     if stray:  # a warning or a message that is not finroll's one line per run
         return "wrong", f"stray stderr lines: {stray[:2]}"
-    if case.needle and case.needle not in err:
+    if case.needle and case.needle.lower() not in err.lower():
         return "wrong", f"{case.needle!r} not in {err[-300:]!r}"
     return "ok", ""
 
