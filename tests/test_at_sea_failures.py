@@ -91,3 +91,27 @@ def test_at_sea_refuses_a_report_folder_it_could_not_replace_before_running(
     assert main([*args, "--out", "."]) == 2
     assert "is the current folder" in capsys.readouterr().err
     assert sorted(p.name for p in mine.iterdir()) == ["thesis.tex"]
+
+
+# Issue 19, item 3 (at-sea): the run cap is checked before the cost probe, naming at-sea's flags
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--seeds", "100000000"], "--seeds: the at-sea study has 400,000,000 runs (4 sea states"),
+        (["--workers", "-1"], "--workers: must be >= 0"),
+        (["--seeds", "0"], "--seeds: must be"),
+        (["--samples", "-3", "--studies", "robustness"], "--samples: must be"),
+    ],
+)
+def test_at_sea_refuses_before_it_simulates_anything(tmp_path, capsys, monkeypatch, argv, needle):
+    import finroll.studies.cost
+
+    def probed(*args, **kwargs):
+        raise AssertionError("the cost probe simulated before the arguments were checked")
+
+    monkeypatch.setattr(finroll.studies.cost, "probe_cost", probed)
+    out = tmp_path / "o"
+    code = main(["at-sea", "--controllers", "pid", "--out", str(out), "--no-progress", *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and needle in err[0], err
+    assert "--max-runs" not in err[0] and not out.exists()

@@ -269,6 +269,17 @@ def _tune(extra: list[str], timeout: float = 90.0) -> Callable[[Path], Result]:
     return run
 
 
+def _at_sea(extra: list[str]) -> Callable[[Path], Result]:
+    def run(tmp: Path) -> Result:
+        argv = ["at-sea", "--controllers", "pid", "--studies", "at-sea", "--out", str(tmp / "o")]
+        res = fresh_process([*argv, "--no-progress", *extra], 120)
+        if "probe" in res.out:  # it simulated (the cost probe) before refusing
+            res.leftover = "the cost probe ran before the refusal"
+        return res
+
+    return run
+
+
 # Item 4: plugins -------------------------------------------------------------------------------
 PLUGINS = {"exits19": "import sys\nsys.exit(7)\n", "raises19": "raise RuntimeError('at import')\n",
            "aborts19": "import os\nos.abort()\n"}  # fmt: skip
@@ -530,6 +541,8 @@ CASES: list[Case] = [
     Case("3", "tune cap names knob points", _tune(["--seeds", "1-60000", "--points", "2"]), 2,
          "4 knob points"),
     Case("3", "tune --seeds 1-5,5", _tune(["--seeds", "1-5,5"]), 2, "seed 5 appears twice"),
+    Case("3", "at-sea --seeds 100000000", _at_sea(["--seeds", "100000000"]), 2, "--seeds: the"),
+    Case("3", "at-sea --workers -1", _at_sea(["--workers", "-1"]), 2, "--workers"),
     Case("4", "controllers: a plugin exits at import", _plugin(["controllers"]), 0),
     Case("4", "run: a plugin exits at import",
          _plugin(["run", "--scenario", "CALM", "--controller", "exits19"]), 2, "SystemExit: 7"),

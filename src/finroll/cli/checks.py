@@ -264,3 +264,14 @@ def figures_option(p: argparse.ArgumentParser) -> None:
         default="png",
         help="format of the report's figures (embedded in report.html, beside report.md)",
     )
+
+
+def workers_option(p: argparse.ArgumentParser) -> None:
+    """Add ``--workers N``: local processes (default: all CPUs; 0: in this process)."""
+    p.add_argument(
+        "--workers",
+        type=integer_at_least(0),
+        default=None,
+        metavar="N",
+        help="local processes (default: all; 0: in this process)",
+    )

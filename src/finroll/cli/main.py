@@ -29,6 +29,7 @@ from finroll.cli.checks import (
     one_line,
     positive_int,
     weights_option,
+    workers_option,
 )
 from finroll.cli.estimators import add_estimators_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
@@ -329,10 +330,10 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="comma-separated subset of at-sea,robustness,sizing (default: all)",
     )
-    p.add_argument("--seeds", type=int, default=5, help="wave seeds per sea state (>= 1)")
+    p.add_argument("--seeds", type=positive_int, default=5, help="wave seeds per sea state (>= 1)")
     p.add_argument("--duration", type=float, default=1800.0, help="simulated time per run [s]")
-    p.add_argument("--samples", type=int, default=12, help="truth plants, nominal first")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    p.add_argument("--samples", type=positive_int, default=12, help="truth plants, nominal first")
+    workers_option(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     weights_option(p)

@@ -18,13 +18,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from finroll.controllers.registry import make_controller
+from finroll.errors import FinrollError
 from finroll.scenario import load_scenario
 from finroll.simulation.comparison import REFERENCE
 from finroll.simulation.harness import simulate
-from finroll.sweep import SweepConfig
-from finroll.sweep.plan import count_runs
+from finroll.sweep import MAX_RUNS, SweepConfig
+from finroll.sweep.plan import axis_sizes, count_runs
 
-__all__ = ["CampaignCost", "campaign_cost", "probe_cost", "studies_cost"]
+__all__ = ["CampaignCost", "campaign_cost", "check_studies_size", "probe_cost", "studies_cost"]
 
 
 @dataclass(frozen=True)
@@ -128,4 +129,26 @@ def studies_cost(
 
     todo = studies or ("at-sea", "robustness", "sizing")
     configs = study_configs(controllers, todo, seeds=seeds, duration=duration, samples=samples)
+    check_studies_size(configs)  # before the probe simulates anything
     return campaign_cost(configs, controllers, duration, workers)
+
+
+def check_studies_size(configs: dict[str, list[SweepConfig]], max_runs: int = MAX_RUNS) -> None:
+    """Refuse a study with a campaign of more than ``max_runs`` runs (counted, not planned).
+
+    Raises
+    ------
+    FinrollError
+        Naming the flags of ``finroll at-sea`` that make it smaller.
+    """
+    for study, cfgs in configs.items():
+        for cfg in cfgs:
+            n = count_runs(cfg)
+            if n > max_runs:
+                sizes = " x ".join(f"{v:,} {k}" for k, v in axis_sizes(cfg).items() if v > 1)
+                flag = "--samples" if study == "robustness" else "--seeds"
+                raise FinrollError(
+                    f"{flag}: the {study} study has {n:,} runs ({sizes}), more than the limit "
+                    f"of {max_runs:,} runs of a campaign: give fewer --seeds, --samples or "
+                    "--controllers, or fewer --studies"
+                )
