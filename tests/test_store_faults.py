@@ -495,3 +495,61 @@ def test_table_values_round_trip_and_bad_tables_name_what_is_wrong():
     if have_pyarrow():
         with pytest.raises(CorruptTableError, match=r"t.parquet: not a readable Parquet file \("):
             decode_table(b"PAR1 not really", "parquet", "t.parquet")
+
+
+@pytest.mark.parametrize(
+    ("change", "why"),
+    [
+        ({"key": ""}, "key is not a name"),
+        ({"key": 5}, "key is not a name"),
+        ({"controller": 5}, "controller is not a name"),
+        ({"controller_name": ""}, "controller_name is not a name"),
+        ({"point": None}, "point is not a name"),
+        ({"seed": -1}, "seed is not an integer >= 0 or null"),
+        ({"seed": 1.5}, "seed is not an integer >= 0 or null"),
+        ({"sea_state": True}, "sea_state is not an integer >= 0 or null"),
+        ({"uncertainty": -1}, "uncertainty is not an integer >= 0"),
+        ({"uncertainty": 1.5}, "uncertainty is not an integer >= 0"),
+        ({"uncertainty": None}, "uncertainty is not an integer >= 0"),
+        ({"Hs_m": "3"}, "Hs_m is not a number"),
+        ({"heading_deg": None}, "heading_deg is not a number"),
+        ({"speed_kn": float("inf")}, "speed_kn is not a number"),
+        ({"GM_rel": True}, "GM_rel is not a number"),
+        ({"status": "great"}, "status 'great' is not one of"),
+        ({"status": None}, "status None is not one of"),
+        ({"error_message": 3}, "error_message is not text"),
+        ({"x": [1]}, "x is a list or an object"),
+        ({"x": {"a": 1}}, "x is a list or an object"),
+        ({"msi_pct": "1"}, "msi_pct is not a number"),
+        ({"msi_pct": float("nan")}, "msi_pct is not a number"),
+    ],
+)
+def test_row_problem_names_every_broken_rule(change, why):
+    from finroll.sweep.journal import OK_METRICS, row_problem
+    from finroll.sweep.plan import KEY_COLUMNS
+
+    good = result_row("k1")
+    assert row_problem(good) is None
+    assert row_problem({**good, "seed": None, "sea_state": 4, "Hs_m": 2.5}) is None  # allowed
+    assert row_problem({**good, "status": "failed", "msi_pct": "n/a"}) is None  # not ok: any
+    assert row_problem({**good, "roll_reduction_pct": None}) is None  # null: no number
+    problem = row_problem({**good, **change})
+    assert problem is not None and problem.startswith(why), problem
+    for column in (*KEY_COLUMNS, *OK_METRICS):
+        missing = {k: v for k, v in good.items() if k != column}
+        assert row_problem(missing) is not None, column
+    assert row_problem([good]) == "not an object"
+    assert row_problem({k: v for k, v in good.items() if k not in KEY_COLUMNS[:5]}) == (
+        "no key, point, controller ..."
+    )
+
+
+def test_keyed_tables_need_a_key_in_every_row_and_paths_may_be_text(tmp_path):
+    from finroll.sweep.tables import CorruptTableError, decode_table, encode_table
+
+    for rows in ([{"key": "", "x": 1}], [{"x": 1}]):  # CSV reads a key as text
+        with pytest.raises(CorruptTableError, match="row 0 has no key"):
+            decode_table(encode_table(rows, "csv"), "csv", "t", keyed=True)
+    path = tmp_path / "t.csv"
+    path.write_bytes(encode_table([{"key": "a", "x": 1}], "csv"))
+    assert read_table(str(path)) == [{"key": "a", "x": 1}]  # a str path, as a Path
