@@ -553,3 +553,16 @@ def test_keyed_tables_need_a_key_in_every_row_and_paths_may_be_text(tmp_path):
     path = tmp_path / "t.csv"
     path.write_bytes(encode_table([{"key": "a", "x": 1}], "csv"))
     assert read_table(str(path)) == [{"key": "a", "x": 1}]  # a str path, as a Path
+
+
+def test_parse_journal_counts_bad_lines_but_not_a_torn_end_or_blank_lines():
+    from finroll.sweep.journal import journal_line
+
+    a, b = journal_line(ROWS[1]), journal_line(ROWS[2])
+    assert parse_journal((a + b).encode()) == ([ROWS[1], ROWS[2]], 0)
+    assert parse_journal((a + b[:-20]).encode()) == ([ROWS[1]], 0)  # torn by a kill
+    assert parse_journal((a + "\n\n" + b).encode()) == ([ROWS[1], ROWS[2]], 0)  # blank lines
+    assert parse_journal((a + "garbage\n" + b).encode()) == ([ROWS[1], ROWS[2]], 1)
+    assert parse_journal((a + b + "garbage").encode()) == ([ROWS[1], ROWS[2]], 0)  # the end
+    assert parse_journal(b"\xff\xfe\n" + a.encode()) == ([ROWS[1]], 1)  # not UTF-8
+    assert parse_journal(b"") == ([], 0)
