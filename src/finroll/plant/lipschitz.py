@@ -13,29 +13,33 @@ points on its faces (the remainder grows with |z|, so the binding samples sit on
 boundary). The remainder spans ten decades between the axes (``phi`` and ``p`` against the
 fin angles), so the programme is solved scaled: each ``v_j`` in units of what its axis alone
 needs, and only the samples that the axis weights do not already cover as constraints
-(every coefficient then lies in [0, 1]); unscaled, the solver's absolute tolerance let
-weights of 0 pass and the bound failed by a factor of 1e6 on some seeds. A scalar ``w``
+(every coefficient then lies in [0, 1]); unscaled, the solver's absolute tolerance let a
+weight of 0 pass, and the bound then failed by orders of magnitude in the planes where that
+term alone carries the remainder (``python tools/lipschitz_margin.py`` measures). A scalar ``w``
 (``W = w I``) is the largest observed ``|f~| / |z|``.
 
 **The margin, derived.** A fit on ``n`` samples is exact on them, not on the samples it has
 not seen: at ``n = 2000`` the ratio ``rho(z) = |f~|^2 / z'W'Wz`` of fresh samples exceeded 1
-by up to 67 % at margin 1 (``n = 20000``: 0.7 %). The margin therefore comes from the
-samples, not from a constant: ``rho`` is evaluated at margin 1 on ``n`` fresh calibration
-samples (their own stream of the seed), and the margin is an upper confidence bound on the
-supremum ``rho*`` of ``rho`` over the sampling distribution, estimated from the top order
-statistics ``rho_(1) >= ... >= rho_(k)`` (``k = 16``). Near ``rho*`` the tail of the
-distribution of ``rho`` is ``P(rho > rho* - t) ~ c t^a``: ``rho`` is Lipschitz on the box
-(the plant's kinks, saturation and stall, are Lipschitz), so the set where it exceeds
-``rho* - t`` holds a cone of radius proportional to ``t`` at the maximiser, of volume
-``~ t^4`` in the 4-D box; the sampler's atoms on faces and corners only put more mass near
-``rho*``. Hence ``a <= 4``. For such a tail the top order statistics are ``rho* - c' U_(j)^(1/a)``
-with ``U_(j)`` uniform order statistics, ``U_(1) / U_(k)`` is Beta(1, k - 1), and
-``rho* <= rho_(1) + r (rho_(1) - rho_(k))`` holds with probability ``1 - delta`` for
-``r = q / (1 - q)``, ``q = (1 - delta^(1/(k-1)))^(1/a)``; with ``a = 4`` (the slowest
-approach, the widest bound), ``k = 16`` and ``delta = 0.01``, ``r = 2.535``
+by up to 67 % at margin 1 (``n = 20000``: 0.2 %; ``tools/lipschitz_margin.py``). So the
+margin comes from samples, not from a constant. ``rho`` is evaluated at margin 1 on ``n``
+calibration samples of their own stream of the seed, drawn uniformly in the box with a
+random set of coordinates at 0 (:meth:`Region.sample_subspaces`: no atoms, and the closure
+of its support holds every point the verification draws). The margin is an upper
+confidence bound on the supremum ``rho*`` of ``rho`` there, from the top order statistics
+``rho_(1) >= ... >= rho_(k)`` (``k = 16``). Near ``rho*`` the tail is
+``P(rho > rho* - t) ~ c t^a``: ``rho`` is Lipschitz on the box (the plant's kinks,
+saturation and stall, are Lipschitz), so the set where it exceeds ``rho* - t`` holds a cone
+of radius proportional to ``t`` at the maximiser, of volume ``~ t^d`` in its sub-box of
+dimension ``d <= 4``. Hence ``a <= 4``. For such a tail the top order statistics are
+``rho* - c' U_(j)^(1/a)`` with ``U_(j)`` uniform order statistics, ``U_(1) / U_(k)`` is
+Beta(1, k - 1), and ``rho* <= rho_(1) + r (rho_(1) - rho_(k))`` holds with probability
+``1 - delta`` for ``r = q / (1 - q)``, ``q = (1 - delta^(1/(k-1)))^(1/a)``. With ``a = 4``
+(the slowest approach, the widest bound), ``k = 16`` and ``delta = 0.01``, ``r = 2.535``
 (:func:`endpoint_bound`; its coverage is checked by simulation in the tests). The margin is
-that bound (at least 1), for ``W^2`` and, from the same argument, for ``w^2``. A smaller fit
-has a larger spread of its top ratios and so a larger margin: it does not fail its own check.
+that bound (at least 1), for ``W^2`` and, by the same argument, for ``w^2``. A smaller fit
+has a larger spread of its top ratios and so a larger margin: it does not fail its own
+check. The price is looseness: at ``n = 20000`` the margin is 1.01 to 1.65 where margin 1
+already held.
 Then both bounds are verified on fresh samples: the verification, not the fit, is what the
 result reports as holding.
 
