@@ -566,3 +566,10 @@ def test_parse_journal_counts_bad_lines_but_not_a_torn_end_or_blank_lines():
     assert parse_journal((a + b + "garbage").encode()) == ([ROWS[1], ROWS[2]], 0)  # the end
     assert parse_journal(b"\xff\xfe\n" + a.encode()) == ([ROWS[1]], 1)  # not UTF-8
     assert parse_journal(b"") == ([], 0)
+
+
+def test_a_journal_line_of_an_older_finroll_without_a_crc_is_read():
+    import json
+
+    line = json.dumps(ROWS[1]) + "\n"  # journals before the CRC: the JSON text alone
+    assert parse_journal(line.encode()) == ([ROWS[1]], 0)

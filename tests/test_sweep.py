@@ -528,3 +528,13 @@ def test_a_key_only_journal_line_does_not_break_the_next_resume(tmp_path):
     _assert_same_rows(read_table(again.results), before)
     third = run_campaign(cfg, out, workers=0, progress=False)  # and later resumes too
     assert third.ran == 0 and len(read_table(third.results)) == len(before)
+
+
+def test_progress_counts_from_its_defaults():
+    p = Progress(10, enabled=False)
+    assert (p.done, p.failed, p.shown) == (0, 0, False)
+    p.update()
+    assert (p.done, p.failed) == (1, 0)  # one run, not failed
+    p.update(3, failed=2)
+    assert (p.done, p.failed) == (4, 2)
+    p.close()

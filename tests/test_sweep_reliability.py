@@ -552,7 +552,9 @@ def test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run(tmp_path):
         distributed.Client(cluster) as client,
     ):
         start = time.monotonic()
-        report = run_campaign(cfg, tmp_path / "out", client=client, progress=False, run_timeout=20.0)
+        report = run_campaign(
+            cfg, tmp_path / "out", client=client, progress=False, run_timeout=20.0
+        )
         took = time.monotonic() - start
     rows = _by_controller(read_table(report.results))
     assert report.backend == "dask" and report.ran == 4 and report.failed == 2
@@ -562,3 +564,17 @@ def test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run(tmp_path):
     assert rows[("passive", 18.0)]["status"] == rows[("pid", 18.0)]["status"] == "ok"
     assert rows[("pid", 18.0)]["rms_roll_ss_deg"] > 0
     assert took < 300  # not two hours of sleep
+
+
+def test_an_alarm_inside_a_shielded_block_is_raised_when_the_block_ends():
+    from finroll.sweep.timelimit import RunTimeoutError, TimeLimit
+
+    with TimeLimit(0.05) as limit:
+        limit.restart()
+        with pytest.raises(RunTimeoutError, match=r"longer than 0\.05 s"):
+            with limit.shielded():
+                time.sleep(0.3)  # the alarm comes in here: held, not raised inside
+                reached_the_end_of_the_block = True
+        assert reached_the_end_of_the_block and limit.fired
+        limit.restart()
+        assert not limit.fired  # a restart forgets it
