@@ -578,3 +578,17 @@ def test_an_alarm_inside_a_shielded_block_is_raised_when_the_block_ends():
         assert reached_the_end_of_the_block and limit.fired
         limit.restart()
         assert not limit.fired  # a restart forgets it
+
+
+def test_an_isolated_task_kills_the_child_of_a_run_past_its_limit(tmp_path):
+    """:func:`finroll.sweep.isolated.run_isolated`, in this process (what a Dask worker runs)."""
+    from finroll.sweep.isolated import run_isolated
+    from finroll.sweep.plan import group_tasks
+
+    cfg = load_sweep_config(_config(tmp_path, {"sleepy": {"how": "sleep"}}))
+    (task,) = group_tasks(plan_runs(cfg))
+    rows = {r["controller"]: r for r in run_isolated(task, 20.0)}
+    assert set(rows) == {"passive", "sleepy", "pid"}
+    assert "RunTimeoutError: the run took longer than 20 s" in rows["sleepy"]["error_message"]
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"
+    assert rows["pid"]["worker"] != rows["passive"]["worker"]  # a fresh child after the kill

@@ -103,30 +103,107 @@ _PACKAGE_TESTS: dict[str, tuple[str, tuple[str, ...]]] = {
         ),
     ),
 }
-_STORE = ("tests/test_store_faults.py", "tests/test_sweep_rows.py")
-_POOL = ("tests/test_sweep_reliability.py", "tests/test_sweep_rows.py")
+
+
+def _tests(path: str, *names: str) -> tuple[str, ...]:
+    return tuple(f"{path}::{n}" for n in names)
+
+
+_SWEEP, _RELIABILITY = "tests/test_sweep.py", "tests/test_sweep_reliability.py"
+#: The in-process pool and timeout tests (tests that run finroll in a subprocess, or on a
+#: Dask cluster, run the unmutated module there and kill nothing: they are left out).
+_POOL = (
+    *_tests(
+        _RELIABILITY,
+        "test_a_segfaulting_run_fails_alone_and_retry_does_not_spread_it",
+        "test_run_timeout_stops_a_sleeping_and_a_stuck_run_and_keeps_the_rest",
+        "test_run_timeout_from_the_config_in_this_process",
+        "test_a_run_whose_alarm_was_caught_inside_it_is_still_timed_out",
+        "test_a_tiny_run_timeout_fails_runs_never_the_campaign",
+        "test_cli_failing_controller_exits_1_with_its_error_recorded",
+        "test_an_alarm_inside_a_shielded_block_is_raised_when_the_block_ends",
+    ),
+    *_tests(
+        _SWEEP,
+        "test_rows_carry_keys_metrics_and_timing",
+        "test_in_process_run_agrees_with_the_pool_to_rounding",
+        "test_exception_mid_campaign_keeps_what_finished",
+        "test_failed_run_is_recorded_and_the_campaign_goes_on",
+    ),
+    "tests/test_sweep_rows.py",
+)
 _CONFIG = (
     "tests/fuzz/test_fuzz_sweep_config.py",
-    "tests/test_sweep_reliability.py",
-    "tests/test_sweep.py",
+    *_tests(
+        _SWEEP,
+        "test_example_config_plans_the_product_with_stable_unique_keys",
+        "test_keys_follow_the_run_not_the_campaign_name",
+        "test_grid_axes_set_hs_tp_heading_speed",
+        "test_bad_config_names_the_key",
+        "test_bad_campaign_section_and_base_name_the_key",
+        "test_bad_controller_option_is_caught_before_any_run",
+        "test_cli_config_error_exits_2_with_one_line_naming_the_key",
+    ),
+    *_tests(
+        _RELIABILITY,
+        "test_campaign_size_is_counted_not_planned",
+        "test_dry_run_of_1e14_runs_is_one_line_in_bounded_memory",
+        "test_bad_input_is_one_line_before_any_run",
+        "test_entry_points_must_be_controller_classes_checked_before_any_call",
+        "test_campaign_name_is_a_plain_file_name",
+        "test_tls_address_is_passed_through_and_tcp_is_documented",
+    ),
 )
-#: Modules of a package tested by a part of its tests (the files that exercise them; the
-#: others add minutes per surviving mutant and kill nothing more).
+_STORE = (
+    "tests/test_store_faults.py",
+    *_tests(
+        _SWEEP,
+        "test_store_recovers_a_journal_left_by_a_kill",
+        "test_store_refuses_a_second_writer",
+        "test_a_key_only_journal_line_does_not_break_the_next_resume",
+        "test_retry_failed_reruns_only_the_failed_runs",
+    ),
+    *_tests(
+        _RELIABILITY,
+        "test_journal_lines_are_standard_json",
+        "test_an_output_folder_that_cannot_be_written_is_one_line",
+        "test_with_workers_0_a_segfaulting_run_costs_only_its_run",
+    ),
+)
+#: Modules of a package tested by a part of its tests (the files and tests that exercise
+#: them in this process; the others add minutes per surviving mutant and kill nothing more).
 _MODULE_TESTS: dict[str, tuple[str, ...]] = {
-    "sweep-tables": _STORE,
-    "sweep-journal": _STORE,
-    "sweep-store": ("tests/test_store_faults.py", "tests/test_sweep.py"),
+    "sweep-tables": ("tests/test_store_faults.py", "tests/test_sweep_rows.py"),
+    "sweep-journal": ("tests/test_store_faults.py", "tests/test_sweep_rows.py"),
+    "sweep-store": _STORE,
     "sweep-config": _CONFIG,
     "sweep-checks": _CONFIG,
-    "sweep-plan": ("tests/test_sweep.py", "tests/fuzz/test_fuzz_sweep_config.py"),
+    "sweep-plan": _CONFIG,
     "sweep-pool": _POOL,
-    "sweep-backends": _POOL,
+    "sweep-backends": (
+        *_POOL,
+        *_tests(_SWEEP, "test_dask_local_cluster_gives_the_local_rows"),
+        *_tests(_RELIABILITY, "test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run"),
+    ),
     "sweep-timelimit": _POOL,
     "sweep-worker": _POOL,
-    "sweep-isolated": _POOL,
-    "sweep-summary": ("tests/test_sweep.py", "tests/test_sweep_rows.py"),
-    "sweep-progress": ("tests/test_sweep.py", "tests/test_sweep_rows.py"),
-    "sweep-campaign": ("tests/test_sweep.py", "tests/test_sweep_reliability.py"),
+    "sweep-isolated": _tests(
+        _RELIABILITY, "test_an_isolated_task_kills_the_child_of_a_run_past_its_limit"
+    ),
+    "sweep-summary": (
+        *_tests(
+            _SWEEP,
+            "test_summary_statistics_per_controller_and_hs",
+            "test_cli_runs_resumes_and_writes_the_summary",
+        ),
+        "tests/test_sweep_rows.py",
+    ),
+    "sweep-progress": _tests(
+        _SWEEP,
+        "test_progress_bar_is_labelled_and_silent_off_a_terminal",
+        "test_progress_counts_from_its_defaults",
+    ),
+    "sweep-campaign": (_SWEEP, *_POOL, *_STORE[1:], *_CONFIG[1:]),
     "tuning-tune": ("tests/test_tune.py",),
 }
 #: group name -> its module short names (``python tools/mutate.py sweep`` runs them all).
@@ -396,7 +473,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
         if result == "passed":
             print(f"  [{k}/{len(mutants)}] survived  line {m.lineno}: {m.before} -> {m.after}")
     summary = summarise(short, results)
-    digest = _digest([path, *(ROOT / t for t in tests)])
+    files = dict.fromkeys(ROOT / t.split("::")[0] for t in tests)  # a node id's file
+    digest = _digest([path, *files])
     out_file.write_text(json.dumps({"digest": digest, **summary, "mutants": results}, indent=1))
     return summary
 
