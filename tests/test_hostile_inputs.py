@@ -69,6 +69,7 @@ class Case:
     run: Callable[[Path], Result]
     expect: int  # the exit code promised
     needle: str = ""  # a text the stderr line must hold
+    tested_in: str = ""  # a test that makes the same attempt: counted here, run there
 
 
 @dataclass
@@ -572,8 +573,10 @@ CASES: list[Case] = [
     Case("13", "a journal line written twice", _duplicate_lines, 0),
     Case("13", "stiff plant: pid", _stiff("pid"), 1, "numerical warnings"),
     Case("13", "stiff plant: lqr", _stiff("lqr"), 1, "numerical warnings"),
-    Case("13", "--workers 0: a segfaulting controller, resumed", _workers_0_crash, 1),
-    Case("13", "Dask: --run-timeout in a remote worker", _dask_timeout, 1),
+    Case("13", "--workers 0: a segfaulting controller, resumed", _workers_0_crash, 1,
+         tested_in="test_sweep_reliability.py::test_with_workers_0_a_segfaulting_run_costs_only_its_run"),
+    Case("13", "Dask: --run-timeout in a remote worker", _dask_timeout, 1,
+         tested_in="test_sweep_reliability.py::test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run"),
 ]  # fmt: skip
 
 
@@ -586,6 +589,8 @@ def attempt(case: Case) -> tuple[str, str, float]:
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{c.item}: {c.name}" for c in CASES])
 def test_hostile_input_ends_as_promised(case: Case) -> None:
+    if case.tested_in:
+        pytest.skip(f"the same attempt is {case.tested_in}")
     if case.name.startswith("Dask") and not _have_dask():
         pytest.skip("dask.distributed is not installed")
     outcome, why, _ = attempt(case)
