@@ -27,7 +27,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from finroll.sweep.store import QUARANTINE, ResultStore, StoreWarning, have_pyarrow, parse_journal
+from finroll.sweep.store import (
+    QUARANTINE,
+    ResultStore,
+    StoreWarning,
+    have_pyarrow,
+    parse_journal,
+    write_table,
+)
 from finroll.sweep.tables import read_table
 from result_rows import result_row
 
@@ -573,3 +580,27 @@ def test_a_journal_line_of_an_older_finroll_without_a_crc_is_read():
 
     line = json.dumps(ROWS[1]) + "\n"  # journals before the CRC: the JSON text alone
     assert parse_journal(line.encode()) == ([ROWS[1]], 0)
+
+
+def test_write_table_takes_its_format_from_the_suffix(tmp_path):
+    from finroll.sweep.tables import decode_table
+
+    rows = [{"key": "a", "x": 1.5}]
+    csv_path = write_table(tmp_path / "t.csv", rows)
+    assert csv_path.read_bytes().startswith(b"key,x")  # CSV text
+    if have_pyarrow():
+        pq = write_table(tmp_path / "t.parquet", rows)
+        assert pq.read_bytes()[:4] == b"PAR1" and decode_table(pq.read_bytes(), "parquet") == rows
+    assert read_table(csv_path) == rows
+
+
+def test_a_store_opened_with_its_defaults_writes_a_part_every_200_rows(tmp_path):
+    from finroll.sweep.store import default_format
+
+    store = ResultStore(tmp_path / "runs")
+    assert store.fmt == default_format() and store.batch_rows == 200
+    for i in range(200):
+        store.append(result_row(f"k{i:03d}"))
+    parts = list((tmp_path / "runs").glob("part-000001-*"))
+    assert len(parts) == 1 and len(read_table(parts[0])) == 200  # written at the 200th row
+    store.close()
