@@ -604,3 +604,24 @@ def test_a_store_opened_with_its_defaults_writes_a_part_every_200_rows(tmp_path)
     parts = list((tmp_path / "runs").glob("part-000001-*"))
     assert len(parts) == 1 and len(read_table(parts[0])) == 200  # written at the 200th row
     store.close()
+
+
+def test_a_store_without_pyarrow_writes_csv_and_refuses_parquet(tmp_path, monkeypatch):
+    import finroll.sweep.store as store_module
+    from finroll.errors import FinrollError
+
+    monkeypatch.setattr(store_module, "have_pyarrow", lambda: False)
+    ResultStore(tmp_path / "a", "csv").close()  # CSV needs nothing
+    with pytest.raises(FinrollError, match="format 'parquet' needs pyarrow"):
+        ResultStore(tmp_path / "b", "parquet")
+
+
+@pytest.mark.parametrize(("batch", "parts"), [(1, 3), (0, 3), (2, 2)])
+def test_a_batch_of_one_row_or_less_writes_a_part_per_row(tmp_path, batch, parts):
+    store = ResultStore(tmp_path / "runs", "csv", batch_rows=batch)
+    for row in ROWS[:3]:
+        store.append(row)
+    written = len(list((tmp_path / "runs").glob("part-*")))
+    store.close()
+    assert written == parts - (1 if batch == 2 else 0)  # before close: every full batch
+    assert len(list((tmp_path / "runs").glob("part-*"))) == parts  # close writes the rest

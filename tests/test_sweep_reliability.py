@@ -592,3 +592,25 @@ def test_an_isolated_task_kills_the_child_of_a_run_past_its_limit(tmp_path):
     assert "RunTimeoutError: the run took longer than 20 s" in rows["sleepy"]["error_message"]
     assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"
     assert rows["pid"]["worker"] != rows["passive"]["worker"]  # a fresh child after the kill
+
+
+def test_an_isolated_child_never_started_closes_nothing_when_dropped(monkeypatch):
+    import gc
+    from multiprocessing import Pipe
+
+    from finroll.sweep.isolated import ChildContext
+    from finroll.sweep.pool import serve
+
+    raised: list[object] = []
+    monkeypatch.setattr(sys, "unraisablehook", raised.append)
+    here, there = Pipe()
+    child = ChildContext().Process(target=serve, args=(there, os.getpid()), name="x", daemon=True)
+    assert child.pid is None and child.exitcode is None and not child.is_alive()
+    child.join(0.01)
+    child.kill()  # nothing to kill: no error
+    del child
+    gc.collect()
+    assert not raised
+    os.fstat(0), os.fstat(1), os.fstat(2)  # no descriptor of this process was closed
+    here.close()
+    there.close()

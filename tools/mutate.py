@@ -188,7 +188,9 @@ _MODULE_TESTS: dict[str, tuple[str, ...]] = {
     "sweep-timelimit": _POOL,
     "sweep-worker": _POOL,
     "sweep-isolated": _tests(
-        _RELIABILITY, "test_an_isolated_task_kills_the_child_of_a_run_past_its_limit"
+        _RELIABILITY,
+        "test_an_isolated_child_never_started_closes_nothing_when_dropped",
+        "test_an_isolated_task_kills_the_child_of_a_run_past_its_limit",
     ),
     "sweep-summary": (
         *_tests(
