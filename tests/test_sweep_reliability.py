@@ -614,3 +614,44 @@ def test_an_isolated_child_never_started_closes_nothing_when_dropped(monkeypatch
     os.fstat(0), os.fstat(1), os.fstat(2)  # no descriptor of this process was closed
     here.close()
     there.close()
+
+
+def test_an_isolated_child_lives_says_ready_and_ends_like_a_process():
+    from multiprocessing import Pipe
+    from multiprocessing.connection import wait
+
+    from finroll.sweep.isolated import ChildContext
+    from finroll.sweep.pool import serve
+
+    here, there = Pipe()
+    child = ChildContext().Process(target=serve, args=(there, os.getpid()), name="x", daemon=True)
+    child.start()
+    there.close()
+    assert here.poll(120) and here.recv() == ("ready",)  # the interpreter is up
+    assert child.is_alive() and isinstance(child.pid, int) and child.exitcode is None
+    child.join(0.01)  # still running: nothing closed
+    assert child.is_alive() and child.sentinel >= 0 and not wait([child.sentinel], 0.01)
+    here.send(None)  # the pool's "stop"
+    assert wait([child.sentinel], 60)  # readable once it has exited
+    child.join(60)
+    assert not child.is_alive() and child.exitcode == 0 and child.sentinel == -1
+    here.close()
+    crashed = ChildContext().Process(
+        target=serve, args=(Pipe()[1], os.getpid()), name="y", daemon=True
+    )
+    crashed.start()
+    crashed.kill()
+    crashed.join(60)
+    assert crashed.exitcode == -signal.SIGKILL and not crashed.is_alive()
+
+
+def test_an_isolated_task_whose_run_kills_its_child_fails_that_run_only(tmp_path):
+    from finroll.sweep.isolated import run_isolated
+    from finroll.sweep.plan import group_tasks
+
+    cfg = load_sweep_config(_config(tmp_path, {"segv": {"how": "segv"}}))
+    (task,) = group_tasks(plan_runs(cfg))
+    rows = {r["controller"]: r for r in run_isolated(task, 120.0)}
+    message = rows["segv"]["error_message"]
+    assert "WorkerDiedError" in message and "SIGSEGV" in message and "2 times" in message
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"

@@ -190,7 +190,9 @@ _MODULE_TESTS: dict[str, tuple[str, ...]] = {
     "sweep-isolated": _tests(
         _RELIABILITY,
         "test_an_isolated_child_never_started_closes_nothing_when_dropped",
+        "test_an_isolated_child_lives_says_ready_and_ends_like_a_process",
         "test_an_isolated_task_kills_the_child_of_a_run_past_its_limit",
+        "test_an_isolated_task_whose_run_kills_its_child_fails_that_run_only",
     ),
     "sweep-summary": (
         *_tests(
