@@ -21,6 +21,7 @@ nav:
   - How finroll is built: architecture.md
   - Scenarios: scenarios.md
   - Weights and effort knobs: weights.md
+  - Controller variants: variants.md
   - Tuning at equal effort: tuning.md
   - Fin sizing: sizing.md
   - Sensors and estimation: estimation.md
@@ -28,6 +29,7 @@ nav:
   - Physics: physics.md
   - The paper: paper.md
   - Seakeeping: seakeeping.md
+  - The container ship (4-DOF): son-nomoto.md
   - Write a controller: writing-a-controller.md
   - Tutorial: tutorial.ipynb
   - Mutation testing: mutation-testing.md
@@ -68,9 +70,9 @@ plugins:
               - griffe_sphinx  # the `#:` comments of module constants as their docstrings
               - tools/docs_roles.py:SphinxRoles:
                   documented: [finroll.plant, finroll.controllers, finroll.scenario,
-                    finroll.simulation, finroll.sweep, finroll.studies, finroll.report,
-                    finroll.gym, finroll.errors, finroll.validate, finroll.units, finroll.io,
-                    finroll.folders, finroll.paper]
+                    finroll.estimation, finroll.simulation, finroll.sweep, finroll.studies,
+                    finroll.report, finroll.gym, finroll.errors, finroll.validate,
+                    finroll.fields, finroll.units, finroll.io, finroll.folders, finroll.paper]
             docstring_style: numpy
             show_submodules: true
             show_source: false

@@ -1,17 +1,20 @@
-"""Waves: spectra, sea states, encounter frequency and the wave roll moment.
+"""Waves: the regular and irregular seas and the wave roll moment.
 
 Sources (restated in docs/seakeeping.md):
 
-* ITTC / Bretschneider spectrum ``S(w) = A w^-5 exp(-B w^-4)`` with the ITTC coefficients for
-  the modal (T0), mean (T1) and zero-crossing (Tz) periods, as in Fossen's MSS
-  ``waveSpectrum.m``; ``T0 = 1.296 T1 = 1.409 Tz``.
-* JONSWAP spectrum in the DNV-RP-C205 form, with the approximate normalisation
-  ``1 - 0.287 ln(gamma)``.
+* Spectra (ITTC / Bretschneider, JONSWAP) and the encounter frequency
+  ``w_e = w - w^2 U cos(chi) / g``: :mod:`finroll.plant.spectra` (re-exported here).
 * Sea states: Bales (1983), North Atlantic annual statistics, WMO sea state codes 4-7
   (:mod:`finroll.plant.sea_states`).
-* Encounter frequency ``w_e = w - w^2 U cos(chi) / g``.
 * Wave roll moment: the paper's eq. (12) ``Ixx w_e^2 alpha`` (Malekizade et al. 2016), or the
-  Froude-Krylov moment ``r Delta GM alpha`` for a ship small against the wavelength.
+  Froude-Krylov moment ``r Delta GM alpha`` for a ship small against the wavelength, written
+  once in :func:`moment_per_slope` and used by both seas, their time series and their moment
+  spectra.
+
+Both seas answer the :class:`~finroll.plant.sea.Sea` protocol: the roll moment at any times,
+its one-sided spectrum at given encounter frequencies (:meth:`IrregularSea.moment_spectrum`,
+:meth:`RegularWave.moment_spectrum`, binned the same way), the peak encounter frequency and
+whether the sea is one regular wave.
 
 Spectra are one-sided [m^2 s/rad], omega in rad/s. Heading chi [rad]: 0 following sea, pi head
 sea, pi/2 beam sea.
@@ -21,19 +24,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, overload
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from finroll import validate
 from finroll.plant.sea_states import SEA_STATES, SeaState, sea_state
+from finroll.plant.spectra import (
+    _GAMMA,
+    GAMMA_RANGE,
+    SPECTRA,
+    encounter_frequency,
+    ittc_spectrum,
+    jonswap_spectrum,
+    spectrum,
+)
 from finroll.units import G
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
 __all__ = [
+    "GAMMA_RANGE",
     "MOMENT_MODELS",
     "SEA_STATES",
+    "SLOPE_RANGE",
     "SPECTRA",
     "IrregularSea",
     "RegularWave",
@@ -41,134 +55,50 @@ __all__ = [
     "encounter_frequency",
     "ittc_spectrum",
     "jonswap_spectrum",
+    "moment_per_slope",
     "sea_state",
     "spectrum",
 ]
 
-#: ITTC coefficients ``(a, b)``: ``A = a Hs^2 / T^4``, ``B = b / T^4`` for each period kind.
-_ITTC_COEFFS = {"modal": (487.0, 1949.0), "mean": (173.0, 691.0), "zero-crossing": (123.0, 495.0)}
 #: The wave roll moment models of :class:`RegularWave` and :class:`IrregularSea`.
 MOMENT_MODELS = ("paper", "froude-krylov")
-#: Ranges of the JONSWAP peak enhancement [-] and of the regular wave's slope [rad].
-_GAMMA, _SLOPE = Interval(1.0, 7.0), Interval(0.0, 0.5, hi_open=True)
+#: Range of the regular wave's slope [rad] (a scenario's ``sea.slope_amplitude_rad`` takes it).
+SLOPE_RANGE = Interval(0.0, 0.5, hi_open=True)
+_SLOPE = SLOPE_RANGE
 #: Largest number of array elements evaluated at once in a sum over wave components.
 _CHUNK_ELEMENTS = 500_000
 
 
-@overload
-def encounter_frequency(omega: float, speed: float, heading: float) -> float: ...
-@overload
-def encounter_frequency(omega: np.ndarray, speed: float, heading: float) -> np.ndarray: ...
-@overload
-def encounter_frequency(omega: ArrayLike, speed: float, heading: float) -> np.ndarray | float: ...
-def encounter_frequency(omega: ArrayLike, speed: float, heading: float) -> np.ndarray | float:
-    """Frequency of encounter, ``w_e = w - w^2 U cos(chi) / g`` (deep water).
+def moment_per_slope(model: str, ship: Any, omega_e: ArrayLike) -> float | np.ndarray:
+    """The wave roll moment per radian of effective wave slope [N m/rad]: the moment model.
 
-    Parameters
-    ----------
-    omega : array_like of float [rad/s]
-        Absolute wave frequency.
-    speed, heading : float [m/s, rad]
-        Ship speed U; wave heading chi (0 following sea, pi head sea, pi/2 beam sea).
-
-    Returns
-    -------
-    ndarray or float [rad/s]
-        Encounter frequency (negative in following seas when the ship overtakes the waves).
-        A scalar ``omega`` gives a float.
+    ``"paper"`` (eq. 12): ``Ixx w_e^2``, equal to Froude-Krylov near roll resonance but
+    growing as w_e^2 away from it (the moment as w_e^4 with the slope's w^2). ``"froude-krylov"``:
+    ``r Delta GM``, the same at every frequency (a float). ``ship`` has ``Ixx`` [kg m^2]
+    (rigid body, no added inertia), ``Delta`` [N], ``GM`` [m] and ``wave_slope_coefficient``
+    r [-]; ``omega_e`` [rad/s] the encounter frequencies (a float or an array).
     """
-    w = np.asarray(omega, dtype=float)
-    # cos(pi/2) is 6e-17, not 0: beam sea must give w_e == w exactly.
-    c = 0.0 if abs(math.cos(heading)) < 1e-12 else math.cos(heading)
-    out = w - w**2 * speed * c / G
-    return float(out) if np.ndim(out) == 0 else out
+    if model == "paper":
+        if np.ndim(omega_e) == 0:
+            return float(ship.Ixx * float(omega_e) ** 2)  # type: ignore[arg-type]
+        return ship.Ixx * np.asarray(omega_e, dtype=float) ** 2
+    return float(ship.wave_slope_coefficient * ship.Delta * ship.GM)
 
 
-def _log_omega(omega: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positive-omega mask, a safe omega (1 where omega <= 0) and its logarithm."""
-    w = np.asarray(omega, dtype=float)
-    pos = w > 0
-    safe = np.where(pos, w, 1.0)
-    return pos, safe, np.log(safe)
+def _binned(we: np.ndarray, freq: np.ndarray, power: np.ndarray) -> np.ndarray:
+    """Variance ``power`` at frequencies ``freq`` as a one-sided spectrum on bins centred on
+    the increasing grid ``we`` [rad/s]: variance per bin over the bin width (first bin from 0)."""
+    we = np.asarray(we, dtype=float)
+    mid = 0.5 * (we[1:] + we[:-1])
+    edges = np.concatenate([[0.0], mid, [we[-1] + 0.5 * (we[-1] - we[-2])]])
+    hist, _ = np.histogram(freq, bins=edges, weights=power)
+    return hist / np.diff(edges)
 
 
-def ittc_spectrum(omega: ArrayLike, Hs: float, T: float, period: str = "modal") -> np.ndarray:
-    """ITTC (two-parameter Bretschneider) wave spectrum ``A w^-5 exp(-B w^-4)``.
-
-    Parameters
-    ----------
-    omega, Hs : array_like of float, float [rad/s, m]
-        Wave frequency (the spectrum is 0 for ``omega <= 0``); significant wave height (>= 0).
-    T, period : float [s], {"modal", "mean", "zero-crossing"}
-        Period, of the kind ``period``: modal (peak) period T0, mean period T1 or zero-crossing
-        period Tz; ``T0 = 1.296 T1 = 1.409 Tz``.
-
-    Returns
-    -------
-    ndarray of float [m^2 s/rad]
-        One-sided spectral density, shape of ``omega``.
-    """
-    Hs = validate.real("Hs", Hs, NON_NEGATIVE, "m")
-    T = validate.real("T", T, POSITIVE, "s")
-    a, b = _ITTC_COEFFS[validate.choice("period", period, _ITTC_COEFFS)]
-    A, B = a * Hs**2 / T**4, b / T**4
-    pos, w, logw = _log_omega(omega)
-    with np.errstate(over="ignore"):
-        s = A * np.exp(-5.0 * logw - B * w**-4.0)
-    return np.where(pos, s, 0.0)
-
-
-def jonswap_spectrum(omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
-    """JONSWAP wave spectrum in the DNV-RP-C205 form.
-
-    ``S(w) = (1 - 0.287 ln g) (5/16) Hs^2 w0^4 w^-5 exp(-1.25 (w0/w)^4) g^r`` with
-    ``r = exp(-(w - w0)^2 / (2 s^2 w0^2))``, ``w0 = 2 pi / Tp``, ``s = 0.07`` for ``w <= w0`` and
-    0.09 above. The normalisation ``1 - 0.287 ln g`` is approximate: the area is Hs^2/16 only to
-    within about 1 % (exact for gamma = 1, the Pierson-Moskowitz spectrum).
-
-    Parameters
-    ----------
-    omega, Hs : array_like of float, float [rad/s, m]
-        Wave frequency (the spectrum is 0 for ``omega <= 0``); significant wave height (>= 0).
-    Tp, gamma : float [s, -]
-        Peak period (> 0); peak enhancement factor, in [1, 7].
-
-    Returns
-    -------
-    ndarray of float [m^2 s/rad]
-        One-sided spectral density, shape of ``omega``.
-    """
-    Hs = validate.real("Hs", Hs, NON_NEGATIVE, "m")
-    Tp = validate.real("Tp", Tp, POSITIVE, "s")
-    gamma = validate.real("gamma", gamma, _GAMMA)
-    w0 = 2.0 * np.pi / Tp
-    pos, w, logw = _log_omega(omega)
-    A = (1.0 - 0.287 * math.log(gamma)) * 5.0 / 16.0 * Hs**2 * w0**4
-    sigma = np.where(w <= w0, 0.07, 0.09)
-    peak = np.exp(-((w - w0) ** 2) / (2.0 * sigma**2 * w0**2))
-    with np.errstate(over="ignore"):
-        s = A * np.exp(-5.0 * logw - 1.25 * (w0 / w) ** 4 + math.log(gamma) * peak)
-    return np.where(pos, s, 0.0)
-
-
-def _ittc_modal(omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
-    """:func:`ittc_spectrum` of the modal period ``Tp`` [s]; ``gamma`` is ignored."""
-    return ittc_spectrum(omega, Hs, Tp, period="modal")
-
-
-#: The wave spectra by name, each ``S(omega, Hs, Tp, gamma)`` [m^2 s/rad] with ``Tp`` the modal
-#: (peak) period [s]: the one table of spectrum choices (:func:`spectrum`, :class:`IrregularSea`,
-#: a scenario's ``sea.spectrum``). A new spectrum is a function and an entry here.
-SPECTRA = {"jonswap": jonswap_spectrum, "ittc": _ittc_modal}
-
-
-def spectrum(name: str, omega: ArrayLike, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
-    """Wave spectrum [m^2 s/rad] by ``name``, a key of :data:`SPECTRA`.
-
-    For ``"ittc"``, ``Tp`` [s] is the modal period T0 and ``gamma`` is ignored; see
-    :func:`ittc_spectrum` and :func:`jonswap_spectrum` for the other parameters.
-    """
-    return SPECTRA[validate.choice("spectrum", name, tuple(SPECTRA))](omega, Hs, Tp, gamma)
+def _positive(omega: float) -> float | None:
+    """``|omega|``, or None when it is zero (a following sea as fast as the waves)."""
+    omega = abs(float(omega))
+    return omega if omega > 0.0 else None
 
 
 def _check_heading_speed(heading: Any, speed: Any) -> None:
@@ -207,10 +137,23 @@ class RegularWave:
         _check_heading_speed(self.heading, self.speed)
         validate.choice("moment_model", self.moment_model, MOMENT_MODELS)
 
+    #: One sinusoid: a line spectrum (the :class:`~finroll.plant.sea.Sea` protocol).
+    regular = True
+
     @property
     def omega_e(self) -> float:
         """Encounter frequency [rad/s]."""
         return float(encounter_frequency(self.omega, self.speed, self.heading))
+
+    @property
+    def peak_encounter_frequency(self) -> float | None:
+        """``|omega_e|`` [rad/s]; None when it is zero."""
+        return _positive(self.omega_e)
+
+    @property
+    def top_frequency(self) -> float:
+        """The larger of ``omega`` and ``|omega_e|`` [rad/s]: a grid to it holds the line."""
+        return max(abs(self.omega_e), self.omega)
 
     def slope(self, t: ArrayLike) -> np.ndarray:
         """Effective roll wave slope ``alpha_max sin(chi) cos(w_e t)`` [rad] at times ``t`` [s]."""
@@ -218,16 +161,19 @@ class RegularWave:
         return amp * np.cos(self.omega_e * np.asarray(t, dtype=float))
 
     def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
-        """Wave roll moment [N m] at times ``t`` [s].
+        """Wave roll moment [N m] at times ``t`` [s]: :func:`moment_per_slope` at ``omega_e``
+        times :meth:`slope` (``"paper"``, eq. 12, by default here)."""
+        return moment_per_slope(self.moment_model, ship, self.omega_e) * self.slope(t)
 
-        ``"paper"`` (eq. 12, the default here): ``Ixx w_e^2 alpha(t)``, equal to Froude-Krylov
-        near roll resonance but growing as w_e^4 away from it. ``"froude-krylov"``:
-        ``r Delta GM alpha(t)``. ``ship`` has ``Ixx`` [kg m^2] (rigid body, no added inertia),
-        ``Delta`` [N], ``GM`` [m] and ``wave_slope_coefficient`` r [-].
+    def moment_spectrum(self, we: ArrayLike, ship: Any) -> np.ndarray:
+        """One-sided spectrum of the roll moment [N^2 m^2 s/rad] on bins centred on ``we``.
+
+        A line: the variance ``A^2 / 2`` of the moment amplitude ``A`` in the bin holding
+        ``|omega_e|``, over its width (zero elsewhere; bins as
+        :meth:`IrregularSea.moment_spectrum`).
         """
-        if self.moment_model == "paper":
-            return ship.Ixx * self.omega_e**2 * self.slope(t)
-        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
+        variance = 0.5 * float(self.roll_moment(0.0, ship)) ** 2
+        return _binned(np.asarray(we, float), np.array([abs(self.omega_e)]), np.array([variance]))
 
 
 def _sum_cos(t: ArrayLike, omega: np.ndarray, phase: np.ndarray, coef: np.ndarray) -> np.ndarray:
@@ -302,6 +248,9 @@ class IrregularSea:
         Deep-water wavenumbers ``omega_i^2 / g``, effective slopes ``k_i a_i sin(chi)`` (signed).
     """
 
+    #: A continuous spectrum (the :class:`~finroll.plant.sea.Sea` protocol).
+    regular = False
+
     Hs: float
     Tp: float
     spectrum: str = "jonswap"
@@ -374,13 +323,49 @@ class IrregularSea:
         return _sum_cos(t, self.omega_e_i, self.phase_i, self.slope_amplitude_i)
 
     def roll_moment(self, t: ArrayLike, ship: Any) -> np.ndarray:
-        """Wave roll moment [N m] at times ``t`` [s].
+        """Wave roll moment [N m] at times ``t`` [s]: each component's slope times
+        :func:`moment_per_slope` at its encounter frequency (``"froude-krylov"``, the same for
+        every component, by default here; ``"paper"``, eq. 12 per component, grows as w_e^4
+        away from roll resonance)."""
+        c = moment_per_slope(self.moment_model, ship, self.omega_e_i)
+        if np.ndim(c) == 0:  # one factor for the whole slope
+            return c * self.slope(t)
+        return _sum_cos(t, self.omega_e_i, self.phase_i, c * self.slope_amplitude_i)
 
-        ``"froude-krylov"`` (the default here): ``r Delta GM alpha(t)``. ``"paper"`` (eq. 12 per
-        component): ``sum Ixx w_e,i^2 k_i a_i sin(chi) cos(w_e,i t + eps_i)``, which grows as
-        w_e^4 away from roll resonance. ``ship`` as in :meth:`RegularWave.roll_moment`.
+    @property
+    def peak_encounter_frequency(self) -> float | None:
+        """The encounter frequency of the spectrum's peak ``2 pi / Tp`` [rad/s] (its absolute
+        value); None when it is zero."""
+        return _positive(encounter_frequency(2.0 * math.pi / self.Tp, self.speed, self.heading))
+
+    @property
+    def top_frequency(self) -> float:
+        """The larger of ``omega_max`` and its ``|w_e|`` [rad/s]: the top of the band."""
+        top = abs(float(encounter_frequency(self.omega_max, self.speed, self.heading)))
+        return max(top, self.omega_max)
+
+    def moment_spectrum(self, we: ArrayLike, ship: Any, n_fine: int = 20000) -> np.ndarray:
+        """One-sided spectrum of the roll moment [N^2 m^2 s/rad] at encounter frequencies.
+
+        ``tau = c alpha`` with the effective slope ``alpha = k a |sin chi|``, ``k = w^2 / g``
+        and ``c`` of :func:`moment_per_slope`, so in absolute frequency the moment spectrum is
+        ``c^2 (w^2/g)^2 sin^2(chi) S(w)``. It is mapped to encounter frequency by binning a fine
+        grid of ``n_fine`` frequencies w on the bins centred on ``we`` (exact for any heading,
+        also where w -> w_e is not one-to-one), inside the synthesis band ``[omega_min,
+        omega_max]`` like the synthesised record. The nominal spectrum (Hs, Tp, gamma), never
+        the seeded realisation.
+
+        Parameters
+        ----------
+        we : array_like
+            Increasing encounter frequencies [rad/s], > 0.
+        ship : ShipParams
+            The ship the moment acts on (as :meth:`roll_moment`).
         """
-        if self.moment_model == "paper":
-            coef = ship.Ixx * self.omega_e_i**2 * self.slope_amplitude_i
-            return _sum_cos(t, self.omega_e_i, self.phase_i, coef)
-        return ship.wave_slope_coefficient * ship.Delta * ship.GM * self.slope(t)
+        w = np.linspace(self.omega_min, self.omega_max, n_fine)
+        S = spectrum(self.spectrum, w, self.Hs, self.Tp, self.gamma)
+        wei = np.abs(encounter_frequency(w, self.speed, self.heading))
+        slope2 = (w**2 / G) ** 2 * math.sin(self.heading) ** 2 * S
+        c2 = moment_per_slope(self.moment_model, ship, wei) ** 2
+        power = c2 * slope2 * (w[1] - w[0])  # variance per fine bin
+        return _binned(np.asarray(we, float), wei, power)

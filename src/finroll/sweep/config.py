@@ -50,7 +50,7 @@ _AXES = {
     "uncertainty",
 }
 _UNCERTAINTY = {"samples", "seed", "include_nominal", *TRUTH_FIELDS}
-_ENTRY = {"controller", "options"}
+_ENTRY = {"controller", "options", "estimator"}
 
 
 @dataclass(frozen=True)
@@ -67,11 +67,14 @@ class ControllerEntry:
         ``(problem, **options)`` (importable on every worker).
     options : tuple of (str, value)
         Controller options, sorted by name (JSON-ready TOML values).
+    estimator : str or None
+        Registered estimator of this entry's runs; None: the base scenario's ``[estimator]``.
     """
 
     label: str
     controller: str
     options: tuple[tuple[str, Any], ...] = ()
+    estimator: str | None = None
 
 
 @dataclass(frozen=True)
@@ -188,18 +191,18 @@ def _sea_axes(axes: Mapping[str, Any], base: Scenario) -> tuple[Any, Any, Any]:
     if codes is not None and hs is not None:
         raise ScenarioError("axes.Hs_m: cannot be combined with axes.sea_states (a code sets Hs)")
     for key in ("sea_states", "Hs_m", "Tp_s", "seeds"):
-        if key in axes and base.sea.type != "spectrum":
+        if key in axes and not base.sea.irregular:
             raise ScenarioError(
                 f"axes.{key}: needs a base scenario with sea.type = 'spectrum' "
                 f"(campaign.base has {base.sea.type!r})"
             )
     if codes is None and hs is None:
-        if base.sea.type == "spectrum" and base.sea.Hs is None:  # the base names a sea state
+        if base.sea.irregular and base.sea.Hs is None:  # the base names a sea state
             codes = (base.sea.sea_state,)
         else:
-            hs = (base.sea.Hs,) if base.sea.type == "spectrum" else (None,)
+            hs = (base.sea.Hs,) if base.sea.irregular else (None,)
     if tp is None:
-        keep = codes is not None or base.sea.type != "spectrum"
+        keep = codes is not None or not base.sea.irregular
         tp = (None,) if keep else (base.sea.peak_period,)
     for key in ("Hs_m", "Tp_s"):
         for i, v in enumerate(axes.get(key, ())):
@@ -267,8 +270,23 @@ def _controllers(axes: Mapping[str, Any], tables: Any) -> tuple[ControllerEntry,
         if not isinstance(options, Mapping):
             raise ScenarioError(f"{path}.options: expected a table, got {check.short(options)}")
         items = ((k, check.json_ready(v, f"{path}.options.{k}")) for k, v in options.items())
-        entries.append(ControllerEntry(label, name, tuple(sorted(items))))
+        estimator = _estimator(table.get("estimator"), f"{path}.estimator")
+        entries.append(ControllerEntry(label, name, tuple(sorted(items)), estimator))
     return tuple(entries)
+
+
+def _estimator(value: Any, path: str) -> str | None:
+    """A registered estimator name, or None when the entry names none."""
+    if value is None:
+        return None
+    from finroll.estimation.registry import check_estimator_name
+
+    try:
+        return check_estimator_name(check.string(value, path))
+    except ScenarioError:
+        raise
+    except FinrollError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
 
 
 def sweep_config_from_dict(
@@ -290,7 +308,7 @@ def sweep_config_from_dict(
     axes = check.table(raw.get("axes", {}), "axes", _AXES)
     codes, hs, tp = _sea_axes(axes, base)
     headings = check.axis(axes, "headings_deg", lambda v, p: check.number(v, p, -360.0, 360.0))
-    if headings is not None and base.sea.type == "none":
+    if headings is not None and base.sea.calm:
         raise ScenarioError("axes.headings_deg: the base scenario has no waves (sea.type = 'none')")
     for i, v in enumerate(headings or ()):
         _scenario_check(base, f"axes.headings_deg[{i}]", heading=from_deg(v))

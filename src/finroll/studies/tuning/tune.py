@@ -19,8 +19,7 @@ grid of one scenario spreads over the workers, slowest controllers first.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,15 +29,36 @@ from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.authority import regular_sea_bound_pct
 from finroll.studies.tuning.fronts import (
     FRONT_METRICS,
+    SE_KEYS,
     best_point,
     budget_point,
+    dominating,
     pareto_front,
     summarize_point,
 )
-from finroll.studies.tuning.knobs import knob_for
-from finroll.sweep import MAX_RUNS, SweepConfig, read_results, run_campaign, sweep_config_from_dict
+from finroll.studies.tuning.knobs import EffortKnob, knob_for
+from finroll.studies.tuning.spec import (
+    TuneResult,
+    TuneSpec,
+    check_tune_size,
+    seeds_of,
+    tune_variants,
+)
+from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
+from finroll.variants import Variant
 
-__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "check_tune_size", "run_tune"]
+#: What a sweep entry of a tune is built from: (controller, options, estimator).
+Entry = tuple[str, dict[str, Any], str | None]
+
+__all__ = [
+    "CAMPAIGNS",
+    "SLOWEST_FIRST",
+    "TuneResult",
+    "TuneSpec",
+    "check_tune_size",
+    "run_tune",
+    "tune_variants",
+]
 
 #: The folders of the two campaigns inside ``OUT`` (kept when the report is rewritten).
 CAMPAIGNS = ("train", "heldout")
@@ -53,70 +73,6 @@ SLOWEST_FIRST = (
     "pid",
     "phase-lead",
 )
-
-
-@dataclass(frozen=True)
-class TuneSpec:
-    """What to tune, and on what.
-
-    Attributes
-    ----------
-    scenario : str
-        Shipped scenario name or TOML path.
-    controllers : tuple of str
-        Registry names with an effort knob.
-    seeds : sequence of int, optional
-        Training wave seeds (irregular seas only); None: 1, 2, 3. Counted before listed
-        (a :class:`~finroll.cli.tune.SeedRanges` of billions is refused by the run cap).
-    held_out_seeds : sequence of int, optional
-        Evaluation seeds (irregular seas only), disjoint from ``seeds``; None: 11, 12, 13.
-    budget_rms_fin_deg : float, optional
-        RMS fin angle budget [deg] for ``at_budget`` and ``tuned.toml``.
-    duration_s, transient_s : float, optional
-        Override the scenario's run length and transient [s] (short looks, tests).
-    points : int, optional
-        Thin every knob grid to this many points (evenly over its range).
-    """
-
-    scenario: str
-    controllers: tuple[str, ...]
-    seeds: Sequence[int] | None = None
-    held_out_seeds: Sequence[int] | None = None
-    budget_rms_fin_deg: float | None = None
-    duration_s: float | None = None
-    transient_s: float | None = None
-    points: int | None = None
-
-
-@dataclass
-class TuneResult:
-    """The outcome of :func:`run_tune`.
-
-    Attributes
-    ----------
-    data : dict
-        The JSON document: ``scenario``, ``authority_bound_pct`` and per controller
-        ``front``, ``best``, ``at_budget``.
-    tuned : dict of str to dict
-        Controller name -> the options of its chosen point (``tuned.toml``).
-    failed : list of str
-        One line per point that had a run not end ok (left out of the fronts).
-    over_budget : list of str
-        One line per controller whose front has no point within the RMS fin budget (it is
-        left out of ``tuned``: nothing of it meets the budget).
-    dropped : dict of str to list
-        Controller name -> the knob values the Pareto filter dropped (the knob overdrives).
-    ran, stored : int
-        Runs executed now, and reused from ``OUT``.
-    """
-
-    data: dict[str, Any]
-    tuned: dict[str, dict[str, Any]]
-    failed: list[str] = field(default_factory=list)
-    over_budget: list[str] = field(default_factory=list)
-    dropped: dict[str, list[float]] = field(default_factory=dict)
-    ran: int = 0
-    stored: int = 0
 
 
 def _label(name: str, knob: str, value: float) -> str:
@@ -135,7 +91,7 @@ def _base(spec: TuneSpec) -> Scenario:
 
 
 def _config(
-    name: str, spec: TuneSpec, base: Scenario, entries: dict[str, tuple[str, dict]], seeds: Any
+    name: str, spec: TuneSpec, base: Scenario, entries: dict[str, Entry], seeds: Any
 ) -> SweepConfig:
     raw: dict[str, Any] = {
         "campaign": {
@@ -146,7 +102,8 @@ def _config(
         },
         "axes": {"controllers": list(entries)},
         "controllers": {
-            label: {"controller": ctrl, "options": opts} for label, (ctrl, opts) in entries.items()
+            label: {"controller": ctrl, "options": opts, **({"estimator": est} if est else {})}
+            for label, (ctrl, opts, est) in entries.items()
         },
     }
     if seeds is not None:
@@ -177,55 +134,13 @@ def _campaign(cfg: SweepConfig, out: Path, run: dict[str, Any], result: TuneResu
     return read_results(out, cfg)
 
 
-def _seeds(spec: TuneSpec) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    train = tuple(spec.seeds or (1, 2, 3))
-    held = tuple(spec.held_out_seeds or (11, 12, 13))
-    common = sorted(set(train) & set(held))
-    if common:
-        shown = ", ".join(map(str, common[:5])) + (", ..." if len(common) > 5 else "")
-        raise FinrollError(
-            f"--held-out-seeds: {len(common)} seed(s) also in --seeds ({shown}); held-out "
-            "seeds must be new waves"
-        )
-    return train, held
-
-
-def check_tune_size(spec: TuneSpec, points: int, max_runs: int = MAX_RUNS) -> int:
-    """The training runs of ``spec`` for ``points`` knob points; an error above ``max_runs``.
-
-    The seeds are counted (``len``), not listed, so ``--seeds 1-3000000000`` is refused at
-    once. The held-out campaign runs at most every point again on its seeds, and is
-    checked the same way.
-
-    Raises
-    ------
-    FinrollError
-        Naming the flags of ``finroll tune`` that make a campaign smaller.
-    """
-    train = len(spec.seeds) if spec.seeds is not None else 3
-    held = len(spec.held_out_seeds) if spec.held_out_seeds is not None else 3
-    for seeds, flag, what in ((train, "--seeds", "training"), (held, "--held-out-seeds", "up to")):
-        if points * seeds > max_runs:
-            runs = (
-                f"{points * seeds:,} training"
-                if what == "training"
-                else (f"up to {points * seeds:,} held-out")
-            )
-            raise FinrollError(
-                f"{flag}: {runs} runs ({points:,} knob points x {seeds:,} seeds), more than "
-                f"the limit of {max_runs:,} runs of a campaign: give fewer seeds (--seeds, "
-                "--held-out-seeds) or thin the knob grids (--points N)"
-            )
-    return points * train
-
-
 @dataclass(frozen=True)
 class _Evaluation:
     """How a point chosen on the training front is reported: its held-out numbers."""
 
     held: dict[str, dict[str, Any]]
     value_of: dict[str, tuple[str, float]]
-    entries: dict[str, tuple[str, dict]]
+    entries: dict[str, Entry]
     evaluated_on: str
     bound: float | None
 
@@ -238,6 +153,7 @@ class _Evaluation:
         return {
             "params": {knob: self.value_of[p["label"]][1]},
             **{k: h[k] for k in FRONT_METRICS},
+            **_seed_figures(h),
             "roll_reduction_std_pct": h["roll_reduction_std_pct"],
             "rms_fin_std_deg": h["rms_fin_std_deg"],
             "seeds": h["seeds"],
@@ -246,6 +162,27 @@ class _Evaluation:
             "training": {k: p[k] for k in (*FRONT_METRICS, "roll_reduction_std_pct", "seeds")},
             "options": self.entries[p["label"]][1],
         }
+
+
+def _seed_figures(h: dict[str, Any]) -> dict[str, Any]:
+    """The RMS-based roll reduction, the standard errors and the per-seed values of a point."""
+    keys = ("rms_roll_reduction_pct", *SE_KEYS.values(), "per_seed")
+    return {k: h[k] for k in keys if k in h}
+
+
+def _knob_options(knob: EffortKnob, variant: Variant, value: float) -> dict[str, Any]:
+    """The knob's base, the variant's own options over it, the knob's value last."""
+    return {**dict(knob.fixed), **variant.options_dict, knob.name: value}
+
+
+def _tuned_table(variant: Variant, options: dict[str, Any]) -> dict[str, Any]:
+    """The ``tuned.toml`` table of a chosen point (:mod:`finroll.tuned`)."""
+    head: dict[str, Any] = {}
+    if variant.name != variant.controller:
+        head["controller"] = variant.controller
+    if variant.estimator is not None:
+        head["estimator"] = variant.estimator
+    return {**head, **options}
 
 
 def run_tune(
@@ -280,27 +217,30 @@ def run_tune(
     recover_folder(out)  # a report swap a kill interrupted: the campaigns back where they belong
     check_folder(out, keep=CAMPAIGNS)  # the report could replace it: refused before any run
     base = _base(spec)
-    irregular = base.sea.type == "spectrum"
+    irregular = base.sea.irregular
     if not irregular and (spec.seeds or spec.held_out_seeds):
         raise FinrollError(
             f"--seeds: scenario {spec.scenario!r} has a {base.sea.type!r} sea, not a spectrum: "
             "its runs have no wave seeds (training and evaluation are the same runs)"
         )
-    knobs = {name: knob_for(name) for name in spec.controllers}
+    variants = {v.name: v for v in tune_variants(spec)}
+    knobs = {name: knob_for(v.controller) for name, v in variants.items()}
     if irregular:  # counted before any seed is listed
         check_tune_size(spec, sum(len(k.grid(True, spec.points)) for k in knobs.values()))
-    train_seeds, held_seeds = _seeds(spec) if irregular else (None, None)
+    train_seeds, held_seeds = seeds_of(spec) if irregular else (None, None)
     resolved = base.resolve()
-    order = sorted(spec.controllers, key=lambda n: (*SLOWEST_FIRST, n).index(n))
-    entries: dict[str, tuple[str, dict]] = {}
+    slow = (*SLOWEST_FIRST, *(v.controller for v in variants.values()))
+    order = sorted(variants.values(), key=lambda v: (slow.index(v.controller), v.estimator is None))
+    entries: dict[str, Entry] = {}
     value_of: dict[str, tuple[str, float]] = {}
-    for name in order:
-        knob = knobs[name]
+    for variant in order:
+        name, knob = variant.name, knobs[variant.name]
         grid = knob.grid(irregular, spec.points)
         more_first = sorted(grid, reverse=knob.more_effort == "larger")  # saturated runs cost most
         for v in more_first:
             label = _label(name, knob.name, v)
-            entries[label] = (name, knob.options(v))
+            options = _knob_options(knob, variant, v)
+            entries[label] = (variant.controller, options, variant.estimator)
             value_of[label] = (name, v)
     run = {"workers": workers, "scheduler": scheduler, "progress": progress}
     result = TuneResult(data={}, tuned={})
@@ -308,13 +248,19 @@ def run_tune(
     train = _points(_campaign(train_cfg, out / CAMPAIGNS[0], run, result), result.failed)
 
     fronts: dict[str, list[dict[str, Any]]] = {}
-    for name in spec.controllers:
-        pts = [{"label": label, **p} for label, p in train.items() if value_of[label][0] == name]
+    for name in variants:
+        pts = [
+            {"label": label, "value": value_of[label][1], **p}
+            for label, p in train.items()
+            if value_of[label][0] == name
+        ]
         fronts[name] = pareto_front(pts)
         kept = {p["label"] for p in fronts[name]}
-        result.dropped[name] = sorted(
-            value_of[p["label"]][1] for p in pts if p["label"] not in kept
-        )
+        gone = sorted((p for p in pts if p["label"] not in kept), key=lambda p: p["rms_fin_deg"])
+        result.dropped[name] = sorted(value_of[p["label"]][1] for p in gone)
+        result.dominated[name] = [
+            (value_of[p["label"]][1], p, dominating(fronts[name], p)) for p in gone
+        ]
 
     held = train
     if irregular:
@@ -330,11 +276,15 @@ def run_tune(
     bound = regular_sea_bound_pct(resolved)
     ctx = _Evaluation(held, value_of, entries, evaluated_on, bound)
     controllers: dict[str, Any] = {}
-    for name in spec.controllers:
+    for name, variant in variants.items():
         knob_name = knobs[name].name
         evaluated = [ctx.point(p, knob_name) for p in fronts[name]]
         front = sorted(
-            ({"params": e["params"], **{k: e[k] for k in FRONT_METRICS}} for e in evaluated if e),
+            (
+                {"params": e["params"], **{k: e[k] for k in FRONT_METRICS}, **_seed_figures(e)}
+                for e in evaluated
+                if e
+            ),
             key=lambda e: e["rms_fin_deg"],
         )
         best = ctx.point(best_point(fronts[name]), knob_name)
@@ -352,8 +302,16 @@ def run_tune(
                 )
         chosen = at_budget if spec.budget_rms_fin_deg is not None else best
         if chosen is not None:
-            result.tuned[name] = dict(chosen["options"])
-        controllers[name] = {"front": front, "best": best, "at_budget": at_budget}
+            result.tuned[name] = _tuned_table(variant, dict(chosen["options"]))
+        controllers[name] = {
+            "controller": variant.controller,
+            "estimator": variant.estimator,
+            "options": {**dict(knobs[name].fixed), **variant.options_dict},
+            "knob": knob_name,
+            "front": front,
+            "best": best,
+            "at_budget": at_budget,
+        }
     result.data = {
         "scenario": base.name,
         "authority_bound_pct": bound,
