@@ -32,6 +32,7 @@ FLOORS = {
     "units": 1,
     "validate": 2,
     "io": 2,
+    "inputs": 2,
     "folders": 2,
     "csvtable": 2,
     "progress": 2,

@@ -27,8 +27,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from finroll.sweep.store import QUARANTINE, ResultStore, StoreWarning, have_pyarrow, parse_journal
+from finroll.sweep.store import (
+    QUARANTINE,
+    ResultStore,
+    StoreWarning,
+    have_pyarrow,
+    parse_journal,
+    write_table,
+)
 from finroll.sweep.tables import read_table
+from result_rows import result_row
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = [
@@ -38,15 +46,15 @@ FORMATS = [
     ),
 ]
 ROWS = [
-    {
-        "key": f"k{i:02d}",
-        "controller": "pid",
-        "seed": i,
-        "x": i / 7,
-        "y": -i * 1e-3,
-        "status": "ok" if i % 4 else "failed",
-        "error_message": "" if i % 4 else "boom",
-    }
+    result_row(
+        f"k{i:02d}",
+        controller="pid",
+        seed=i,
+        x=i / 7,
+        y=-i * 1e-3,
+        status="ok" if i % 4 else "failed",
+        error_message="" if i % 4 else "boom",
+    )
     for i in range(8)
 ]
 BY_KEY = {r["key"]: r for r in ROWS}
@@ -348,3 +356,272 @@ def test_random_fault_combinations(tmp_path_factory, faults):
         _corrupt(root / name, mode, random.Random(seed))
         touched.add(name)
     _check_after_corruption(root, fmt, files, touched)
+
+
+# Issue 19, items 7 and 13: a row is trusted for its shape, not its CRC; no part without a checksum
+def _store_of_rows(root: Path, fmt: str) -> None:
+    store = ResultStore(root, fmt, batch_rows=3)
+    for row in ROWS:
+        store.append(row)
+    store.close()
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize(
+    "line",
+    [
+        {"key": "k01"},  # the issue's line: a valid CRC, nothing but a key
+        {**ROWS[1], "status": "great"},
+        {k: v for k, v in ROWS[1].items() if k != "controller"},
+        {**ROWS[1], "rms_fin_deg": "3.0"},
+        {**ROWS[1], "roll_reduction_pct": [1.0]},
+        {**ROWS[1], "seed": -1},
+        {**ROWS[1], "sea_state": True},
+        {**ROWS[1], "heading_deg": None},
+        {k: v for k, v in ROWS[1].items() if k != "msi_pct"},
+    ],
+    ids=[
+        "key only",
+        "status",
+        "no controller",
+        "metric text",
+        "a list",
+        "seed",
+        "bool",
+        "null",
+        "ok without a metric",
+    ],
+)
+def test_a_journal_line_with_a_valid_crc_but_no_row_is_never_trusted(tmp_path, fmt, line):
+    from finroll.sweep.journal import journal_line
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    (root / "_journal-000009.jsonl").write_text(journal_line(line))  # later: it would supersede
+    store, found = _open(root, fmt)
+    rows = store.rows()
+    store.close()
+    assert len(found) == 1 and "1 unreadable line(s)" in found[0], found
+    assert set(rows) == set(BY_KEY) and all(_unaltered(r) for r in rows.values())
+    assert list((root / QUARANTINE).glob("_journal-000009.jsonl"))
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_part_without_a_checksum_in_its_name_is_quarantined(tmp_path, fmt):
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    part = sorted(root.glob("part-000001-*"))[0]
+    rows = read_table(part)
+    rows[0] = {**rows[0], "x": 1000.0}  # a rewritten number: +1000 % in the issue
+    part.unlink()
+    (root / f"part-000001.{fmt}").write_bytes(encode_table(rows, fmt))  # no checksum to fail
+    store, found = _open(root, fmt)
+    got = store.rows()
+    store.close()
+    assert len(found) == 1 and "no checksum in its name" in found[0], found
+    assert {r["key"] for r in rows}.isdisjoint(got)  # its runs will run again
+    assert all(_unaltered(r) for r in got.values())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        readonly = ResultStore(root, fmt, readonly=True).rows()
+    assert not caught and set(readonly) == set(got)  # moved aside: the reader never sees it
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_part_whose_checksum_matches_but_holds_no_row_is_quarantined(tmp_path, fmt):
+    from finroll.sweep.store import _digest
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    data = encode_table([{"key": "k01", "status": "ok"}], fmt)  # a later generation
+    (root / f"part-000009-{_digest(data)}.{fmt}").write_bytes(data)
+    store, found = _open(root, fmt)
+    rows = store.rows()
+    store.close()
+    assert len(found) == 1 and "row 0 is not a result row" in found[0], found
+    assert _unaltered(rows["k01"])
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_journal_line_written_twice_is_stored_once(tmp_path, fmt):
+    from finroll.sweep.journal import journal_line
+
+    root = tmp_path / "runs"
+    store = ResultStore(root, fmt, batch_rows=100)
+    for row in ROWS[:3]:
+        store.append(row)
+    _abandon(store)
+    journal = root / "_journal-000001.jsonl"
+    with journal.open("a") as fh:  # the same line twice, and a key written again later
+        fh.write(journal_line(ROWS[1]) + journal_line(ROWS[1]))
+    ResultStore(root, fmt).close()  # recovery: the journal becomes part 1
+    keys = _raw_keys(root)
+    assert sorted(keys) == ["k00", "k01", "k02"], keys
+    # and appended twice in one session: the part holds it once
+    root2 = tmp_path / "runs2"
+    store = ResultStore(root2, fmt, batch_rows=100)
+    for row in (ROWS[0], ROWS[1], ROWS[1]):
+        store.append(row)
+    store.close()
+    assert sorted(_raw_keys(root2)) == ["k00", "k01"]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_rewritten_part_that_still_decodes_fails_its_checksum(tmp_path, fmt):
+    """Issue 19, item 6: a part rewritten as a valid table of valid rows (a number changed,
+    e.g. a roll reduction of +1000 %) is caught by its checksum alone."""
+    from finroll.sweep.tables import encode_table
+
+    root = tmp_path / "runs"
+    _store_of_rows(root, fmt)
+    part = sorted(root.glob("part-000001-*"))[0]
+    rows = read_table(part)
+    rows[0] = {**rows[0], "roll_reduction_pct": 1000.0}
+    part.write_bytes(encode_table(rows, fmt))  # same name, other content
+    store, found = _open(root, fmt)
+    got = store.rows()
+    store.close()
+    assert len(found) == 1 and "does not match its checksum" in found[0], found
+    assert rows[0]["key"] not in got and all(_unaltered(r) for r in got.values())
+
+
+# Issue 19, item 6: the tables module's survivors --------------------------------------------------
+def test_table_values_round_trip_and_bad_tables_name_what_is_wrong():
+    from finroll.sweep.tables import CorruptTableError, as_float, decode_table, encode_table
+
+    assert math.isnan(as_float(None)) and as_float(2) == 2.0 and as_float(-1.5) == -1.5
+    rows = [{"key": "a", "flag": True, "other": False, "n": 3, "x": 0.25, "s": "True!"}]
+    assert decode_table(encode_table(rows, "csv"), "csv") == rows  # bools, ints, floats, text
+    with pytest.raises(CorruptTableError, match=r"t\.csv: no valid header line"):
+        decode_table(b"key,x,x\na,1,2\n", "csv", "t.csv")  # a column named twice
+    with pytest.raises(CorruptTableError, match="line 3 has 1 fields, the header 2"):
+        decode_table(b"key,x\na,1\nb\n", "csv", "t.csv")
+    if have_pyarrow():
+        with pytest.raises(CorruptTableError, match=r"t.parquet: not a readable Parquet file \("):
+            decode_table(b"PAR1 not really", "parquet", "t.parquet")
+
+
+@pytest.mark.parametrize(
+    ("change", "why"),
+    [
+        ({"key": ""}, "key is not a name"),
+        ({"key": 5}, "key is not a name"),
+        ({"controller": 5}, "controller is not a name"),
+        ({"controller_name": ""}, "controller_name is not a name"),
+        ({"point": None}, "point is not a name"),
+        ({"seed": -1}, "seed is not an integer >= 0 or null"),
+        ({"seed": 1.5}, "seed is not an integer >= 0 or null"),
+        ({"sea_state": True}, "sea_state is not an integer >= 0 or null"),
+        ({"uncertainty": -1}, "uncertainty is not an integer >= 0"),
+        ({"uncertainty": 1.5}, "uncertainty is not an integer >= 0"),
+        ({"uncertainty": None}, "uncertainty is not an integer >= 0"),
+        ({"Hs_m": "3"}, "Hs_m is not a number"),
+        ({"heading_deg": None}, "heading_deg is not a number"),
+        ({"speed_kn": float("inf")}, "speed_kn is not a number"),
+        ({"GM_rel": True}, "GM_rel is not a number"),
+        ({"status": "great"}, "status 'great' is not one of"),
+        ({"status": None}, "status None is not one of"),
+        ({"error_message": 3}, "error_message is not text"),
+        ({"x": [1]}, "x is a list or an object"),
+        ({"x": {"a": 1}}, "x is a list or an object"),
+        ({"msi_pct": "1"}, "msi_pct is not a number"),
+        ({"msi_pct": float("nan")}, "msi_pct is not a number"),
+    ],
+)
+def test_row_problem_names_every_broken_rule(change, why):
+    from finroll.sweep.journal import OK_METRICS, row_problem
+    from finroll.sweep.plan import KEY_COLUMNS
+
+    good = result_row("k1")
+    assert row_problem(good) is None
+    assert row_problem({**good, "seed": None, "sea_state": 4, "Hs_m": 2.5}) is None  # allowed
+    assert row_problem({**good, "status": "failed", "msi_pct": "n/a"}) is None  # not ok: any
+    assert row_problem({**good, "roll_reduction_pct": None}) is None  # null: no number
+    problem = row_problem({**good, **change})
+    assert problem is not None and problem.startswith(why), problem
+    for column in (*KEY_COLUMNS, *OK_METRICS):
+        missing = {k: v for k, v in good.items() if k != column}
+        assert row_problem(missing) is not None, column
+    assert row_problem([good]) == "not an object"
+    assert row_problem({k: v for k, v in good.items() if k not in KEY_COLUMNS[:5]}) == (
+        "no key, point, controller ..."
+    )
+
+
+def test_keyed_tables_need_a_key_in_every_row_and_paths_may_be_text(tmp_path):
+    from finroll.sweep.tables import CorruptTableError, decode_table, encode_table
+
+    for rows in ([{"key": "", "x": 1}], [{"x": 1}]):  # CSV reads a key as text
+        with pytest.raises(CorruptTableError, match="row 0 has no key"):
+            decode_table(encode_table(rows, "csv"), "csv", "t", keyed=True)
+    path = tmp_path / "t.csv"
+    path.write_bytes(encode_table([{"key": "a", "x": 1}], "csv"))
+    assert read_table(str(path)) == [{"key": "a", "x": 1}]  # a str path, as a Path
+
+
+def test_parse_journal_counts_bad_lines_but_not_a_torn_end_or_blank_lines():
+    from finroll.sweep.journal import journal_line
+
+    a, b = journal_line(ROWS[1]), journal_line(ROWS[2])
+    assert parse_journal((a + b).encode()) == ([ROWS[1], ROWS[2]], 0)
+    assert parse_journal((a + b[:-20]).encode()) == ([ROWS[1]], 0)  # torn by a kill
+    assert parse_journal((a + "\n\n" + b).encode()) == ([ROWS[1], ROWS[2]], 0)  # blank lines
+    assert parse_journal((a + "garbage\n" + b).encode()) == ([ROWS[1], ROWS[2]], 1)
+    assert parse_journal((a + b + "garbage").encode()) == ([ROWS[1], ROWS[2]], 0)  # the end
+    assert parse_journal(b"\xff\xfe\n" + a.encode()) == ([ROWS[1]], 1)  # not UTF-8
+    assert parse_journal(b"") == ([], 0)
+
+
+def test_a_journal_line_of_an_older_finroll_without_a_crc_is_read():
+    import json
+
+    line = json.dumps(ROWS[1]) + "\n"  # journals before the CRC: the JSON text alone
+    assert parse_journal(line.encode()) == ([ROWS[1]], 0)
+
+
+def test_write_table_takes_its_format_from_the_suffix(tmp_path):
+    from finroll.sweep.tables import decode_table
+
+    rows = [{"key": "a", "x": 1.5}]
+    csv_path = write_table(tmp_path / "t.csv", rows)
+    assert csv_path.read_bytes().startswith(b"key,x")  # CSV text
+    if have_pyarrow():
+        pq = write_table(tmp_path / "t.parquet", rows)
+        assert pq.read_bytes()[:4] == b"PAR1" and decode_table(pq.read_bytes(), "parquet") == rows
+    assert read_table(csv_path) == rows
+
+
+def test_a_store_opened_with_its_defaults_writes_a_part_every_200_rows(tmp_path):
+    from finroll.sweep.store import default_format
+
+    store = ResultStore(tmp_path / "runs")
+    assert store.fmt == default_format() and store.batch_rows == 200
+    for i in range(200):
+        store.append(result_row(f"k{i:03d}"))
+    parts = list((tmp_path / "runs").glob("part-000001-*"))
+    assert len(parts) == 1 and len(read_table(parts[0])) == 200  # written at the 200th row
+    store.close()
+
+
+def test_a_store_without_pyarrow_writes_csv_and_refuses_parquet(tmp_path, monkeypatch):
+    import finroll.sweep.store as store_module
+    from finroll.errors import FinrollError
+
+    monkeypatch.setattr(store_module, "have_pyarrow", lambda: False)
+    ResultStore(tmp_path / "a", "csv").close()  # CSV needs nothing
+    with pytest.raises(FinrollError, match="format 'parquet' needs pyarrow"):
+        ResultStore(tmp_path / "b", "parquet")
+
+
+@pytest.mark.parametrize(("batch", "parts"), [(1, 3), (0, 3), (2, 2)])
+def test_a_batch_of_one_row_or_less_writes_a_part_per_row(tmp_path, batch, parts):
+    store = ResultStore(tmp_path / "runs", "csv", batch_rows=batch)
+    for row in ROWS[:3]:
+        store.append(row)
+    written = len(list((tmp_path / "runs").glob("part-*")))
+    store.close()
+    assert written == parts - (1 if batch == 2 else 0)  # before close: every full batch
+    assert len(list((tmp_path / "runs").glob("part-*"))) == parts  # close writes the rest

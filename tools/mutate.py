@@ -72,6 +72,159 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
     "lqr": ("finroll.controllers.baselines.lqr", ("tests/controllers/test_baselines.py",)),
 }
 
+#: The test files of each package whose modules are mutated one by one (``GROUPS``).
+_PACKAGE_TESTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "sweep": (
+        "sweep",
+        (
+            "tests/test_store_faults.py",
+            "tests/test_sweep_rows.py",
+            "tests/test_sweep_reliability.py",
+            "tests/test_sweep.py",
+            "tests/fuzz/test_fuzz_sweep_config.py",
+        ),
+    ),
+    "tuning": (
+        "studies/tuning",
+        ("tests/test_tune.py", "tests/test_equal_effort.py", "tests/test_tuned.py"),
+    ),
+    "estimation": (
+        "estimation",
+        (
+            "tests/estimation/test_filters.py",
+            "tests/estimation/test_sensors.py",
+            "tests/estimation/test_closed_loop.py",
+        ),
+    ),
+    "simulation": (
+        "simulation",
+        (
+            "tests/test_harness.py",
+            "tests/test_outcomes.py",
+            "tests/test_runner.py",
+            "tests/test_metrics.py",
+            "tests/estimation/test_sensors.py",
+        ),
+    ),
+}
+
+
+def _tests(path: str, *names: str) -> tuple[str, ...]:
+    return tuple(f"{path}::{n}" for n in names)
+
+
+_SWEEP, _RELIABILITY = "tests/test_sweep.py", "tests/test_sweep_reliability.py"
+#: The in-process pool and timeout tests (tests that run finroll in a subprocess, or on a
+#: Dask cluster, run the unmutated module there and kill nothing: they are left out).
+_POOL = (
+    *_tests(
+        _RELIABILITY,
+        "test_a_segfaulting_run_fails_alone_and_retry_does_not_spread_it",
+        "test_run_timeout_stops_a_sleeping_and_a_stuck_run_and_keeps_the_rest",
+        "test_run_timeout_from_the_config_in_this_process",
+        "test_a_run_whose_alarm_was_caught_inside_it_is_still_timed_out",
+        "test_a_tiny_run_timeout_fails_runs_never_the_campaign",
+        "test_cli_failing_controller_exits_1_with_its_error_recorded",
+        "test_an_alarm_inside_a_shielded_block_is_raised_when_the_block_ends",
+    ),
+    *_tests(
+        _SWEEP,
+        "test_rows_carry_keys_metrics_and_timing",
+        "test_in_process_run_agrees_with_the_pool_to_rounding",
+        "test_exception_mid_campaign_keeps_what_finished",
+        "test_failed_run_is_recorded_and_the_campaign_goes_on",
+    ),
+    "tests/test_sweep_rows.py",
+)
+_CONFIG = (
+    "tests/fuzz/test_fuzz_sweep_config.py",
+    *_tests(
+        _SWEEP,
+        "test_example_config_plans_the_product_with_stable_unique_keys",
+        "test_keys_follow_the_run_not_the_campaign_name",
+        "test_grid_axes_set_hs_tp_heading_speed",
+        "test_bad_config_names_the_key",
+        "test_bad_campaign_section_and_base_name_the_key",
+        "test_bad_controller_option_is_caught_before_any_run",
+        "test_cli_config_error_exits_2_with_one_line_naming_the_key",
+    ),
+    *_tests(
+        _RELIABILITY,
+        "test_campaign_size_is_counted_not_planned",
+        "test_dry_run_of_1e14_runs_is_one_line_in_bounded_memory",
+        "test_bad_input_is_one_line_before_any_run",
+        "test_entry_points_must_be_controller_classes_checked_before_any_call",
+        "test_campaign_name_is_a_plain_file_name",
+        "test_tls_address_is_passed_through_and_tcp_is_documented",
+    ),
+)
+_STORE = (
+    "tests/test_store_faults.py",
+    *_tests(
+        _SWEEP,
+        "test_store_recovers_a_journal_left_by_a_kill",
+        "test_store_refuses_a_second_writer",
+        "test_a_key_only_journal_line_does_not_break_the_next_resume",
+        "test_retry_failed_reruns_only_the_failed_runs",
+    ),
+    *_tests(
+        _RELIABILITY,
+        "test_journal_lines_are_standard_json",
+        "test_an_output_folder_that_cannot_be_written_is_one_line",
+        "test_with_workers_0_a_segfaulting_run_costs_only_its_run",
+    ),
+)
+#: Modules of a package tested by a part of its tests (the files and tests that exercise
+#: them in this process; the others add minutes per surviving mutant and kill nothing more).
+_MODULE_TESTS: dict[str, tuple[str, ...]] = {
+    "sweep-tables": ("tests/test_store_faults.py", "tests/test_sweep_rows.py"),
+    "sweep-journal": ("tests/test_store_faults.py", "tests/test_sweep_rows.py"),
+    "sweep-store": _STORE,
+    "sweep-config": _CONFIG,
+    "sweep-checks": _CONFIG,
+    "sweep-plan": _CONFIG,
+    "sweep-pool": _POOL,
+    "sweep-backends": (
+        *_POOL,
+        *_tests(_SWEEP, "test_dask_local_cluster_gives_the_local_rows"),
+        *_tests(_RELIABILITY, "test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run"),
+    ),
+    "sweep-timelimit": _POOL,
+    "sweep-worker": _POOL,
+    "sweep-isolated": _tests(
+        _RELIABILITY,
+        "test_an_isolated_child_never_started_closes_nothing_when_dropped",
+        "test_an_isolated_child_lives_says_ready_and_ends_like_a_process",
+        "test_an_isolated_task_kills_the_child_of_a_run_past_its_limit",
+        "test_an_isolated_task_whose_run_kills_its_child_fails_that_run_only",
+    ),
+    "sweep-summary": (
+        *_tests(
+            _SWEEP,
+            "test_summary_statistics_per_controller_and_hs",
+            "test_cli_runs_resumes_and_writes_the_summary",
+        ),
+        "tests/test_sweep_rows.py",
+    ),
+    "sweep-progress": _tests(
+        _SWEEP,
+        "test_progress_bar_is_labelled_and_silent_off_a_terminal",
+        "test_progress_counts_from_its_defaults",
+    ),
+    "sweep-campaign": (_SWEEP, *_POOL, *_STORE[1:], *_CONFIG[1:]),
+    "tuning-tune": ("tests/test_tune.py",),
+}
+#: group name -> its module short names (``python tools/mutate.py sweep`` runs them all).
+GROUPS: dict[str, list[str]] = {}
+for _group, (_folder, _tests) in _PACKAGE_TESTS.items():
+    for _file in sorted((ROOT / "src" / "finroll" / _folder).glob("*.py")):
+        if _file.name == "__init__.py" or (_group == "simulation" and _file.stem == "metrics"):
+            continue  # simulation/metrics.py is "metrics" above, with its own tests
+        _short = f"{_group}-{_file.stem}"
+        _dotted = ".".join(("finroll", *Path(_folder).parts, _file.stem))
+        MODULES[_short] = (_dotted, _MODULE_TESTS.get(_short, _tests))
+        GROUPS.setdefault(_group, []).append(_short)
+
 _NEGATE = {
     ast.Lt: ast.GtE, ast.LtE: ast.Gt, ast.Gt: ast.LtE, ast.GtE: ast.Lt, ast.Eq: ast.NotEq,
     ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is, ast.In: ast.NotIn, ast.NotIn: ast.In,
@@ -283,6 +436,18 @@ def _digest(paths: list[Path]) -> str:
     return h.hexdigest()[:16]
 
 
+def _identities(mutants: list) -> list[str]:
+    """Each mutant's key with its rank among mutants of the same key (``key#0``, ``key#1``):
+    unlike the node index, unchanged by edits elsewhere in the module."""
+    seen: dict[str, int] = {}
+    out = []
+    for m in mutants:
+        key = m["key"] if isinstance(m, dict) else m.key
+        out.append(f"{key}#{seen.get(key, 0)}")
+        seen[key] = seen.get(key, 0) + 1
+    return out
+
+
 def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> dict:
     """Mutate one module, run its tests per mutant, write and return the results."""
     name, tests = MODULES[short]
@@ -291,7 +456,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
     mutants = list_mutants(source)
     out_file = RESULTS / f"{short}.json"
     previous = json.loads(out_file.read_text()) if out_file.exists() else {}
-    old = {r["key"] + f"#{r['index']}": r for r in previous.get("mutants", [])}
+    saved = previous.get("mutants", [])
+    old = dict(zip(_identities(saved), saved, strict=True))
 
     RESULTS.mkdir(exist_ok=True)
     times_file = RESULTS / f"{short}.times.json"
@@ -304,8 +470,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
     print(f"{short}: {len(mutants)} mutants, tests {baseline:.1f} s, timeout {limit:.0f} s")
 
     results = []
-    for k, m in enumerate(mutants, 1):
-        prior = old.get(m.key + f"#{m.index}")
+    for k, (m, identity) in enumerate(zip(mutants, _identities(mutants), strict=True), 1):
+        prior = old.get(identity)
         if survivors_only and prior is not None and prior["result"] == "failed":
             results.append(prior)
             continue
@@ -315,7 +481,8 @@ def run_module(short: str, *, survivors_only: bool, timeout: float | None) -> di
         if result == "passed":
             print(f"  [{k}/{len(mutants)}] survived  line {m.lineno}: {m.before} -> {m.after}")
     summary = summarise(short, results)
-    digest = _digest([path, *(ROOT / t for t in tests)])
+    files = dict.fromkeys(ROOT / t.split("::")[0] for t in tests)  # a node id's file
+    digest = _digest([path, *files])
     out_file.write_text(json.dumps({"digest": digest, **summary, "mutants": results}, indent=1))
     return summary
 
@@ -343,7 +510,8 @@ def summarise(short: str, results: list[dict]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("modules", nargs="*", metavar="MODULE",
-                        help=f"short names, default all: {', '.join(MODULES)}")  # fmt: skip
+                        help=f"short names or groups ({', '.join(GROUPS)}), default all: "
+                             f"{', '.join(MODULES)}")  # fmt: skip
     parser.add_argument("--survivors", action="store_true",
                         help="re-run only the last run's survivors and timeouts")  # fmt: skip
     parser.add_argument("--list", action="store_true", help="list the mutants, run nothing")
@@ -351,12 +519,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="print the table of the saved results, run nothing")  # fmt: skip
     parser.add_argument("--timeout", type=float, help="seconds per mutant (default 4x tests)")
     args = parser.parse_args(argv)
-    unknown = sorted(set(args.modules) - set(MODULES))
+    names = [n for m in args.modules for n in GROUPS.get(m, [m])]
+    unknown = sorted(set(names) - set(MODULES))
     if unknown:
-        parser.error(f"unknown module {unknown[0]!r}; known: {', '.join(MODULES)}")
+        known = ", ".join([*MODULES, *GROUPS])
+        parser.error(f"unknown module {unknown[0]!r}; known: {known}")
     os.chdir(ROOT)
     sys.path.insert(0, str(ROOT / "src"))
-    modules = args.modules or list(MODULES)
+    modules = names or list(MODULES)
     if args.list:
         for short in modules:
             name = MODULES[short][0]

@@ -135,7 +135,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     variants = prepare_variants(args)
     sc, fronts = _prepare(args.scenario, variants, args.estimator, "compare"), fronts_of(args)
-    options = run_options(args.weights, [v.name for v in variants])
+    options = run_options(args.weights, [v.name for v in variants], allow_code=args.allow_code)
     if args.seeds and sc.sea.type != "spectrum":
         raise UsageError(
             f"--seeds: scenario {sc.name!r} has a {sc.sea.type!r} sea, not a spectrum: its "
