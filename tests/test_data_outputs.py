@@ -48,9 +48,13 @@ def test_compare_report_tables_load_into_pandas(comparison, tmp_path):
 
     write_comparison_report(comparison, tmp_path)
     df = unique_columns(tmp_path / "metrics.csv")
-    assert {"plant", "scenario", "seed", "controller", "error", "error_message"} <= set(df.columns)
-    assert list(df["controller"]) == ["pid", "lqr"] and set(df["plant"]) == {"paper-consistent"}
-    assert list(df["seed"]) == [comparison.scenario.sea.seed] * 2
+    assert {"plant", "scenario", "seed", "controller", "stopped_early", "error_message"} <= set(
+        df.columns
+    )
+    assert "error" not in df.columns  # renamed: it read as a tracking error
+    assert list(df["controller"]) == ["passive", "pid", "lqr"]
+    assert set(df["plant"]) == {"paper-consistent"}
+    assert list(df["seed"]) == [comparison.scenario.sea.seed] * 3
     for name, run in comparison.runs.items():
         row = df.set_index("controller").loc[name]
         assert row["rms_roll_ss_deg"] == run.metrics["rms_roll_ss_deg"]  # repr: exact
@@ -106,12 +110,12 @@ def test_comparison_dataframe_is_tidy_and_concatenates(comparison):
     a, b = comparison.to_dataframe(plant="A"), comparison.to_dataframe()
     both = pd.concat([a, b], ignore_index=True)
     assert not both.duplicated(["plant", "scenario", "seed", "controller"]).any()
-    assert both.loc[0, "roll_reduction_pct"] == comparison.runs["pid"].metrics["roll_reduction_pct"]
+    assert both.loc[1, "roll_reduction_pct"] == comparison.runs["pid"].metrics["roll_reduction_pct"]
 
 
 def test_notebook_html_escapes_and_shows_the_runs(comparison):
     page = comparison._repr_html_()
-    assert page.count("<tr>") == 1 + len(comparison.runs) and "roll reduction [%]" in page
+    assert page.count("<tr>") == 2 + len(comparison.runs) and "roll reduction [%]" in page
     r = comparison.runs["pid"].result
     r.error, r.outcome = "<script>x</script>", "failed"
     try:
@@ -119,3 +123,31 @@ def test_notebook_html_escapes_and_shows_the_runs(comparison):
     finally:
         r.error, r.outcome = None, "ok"
     assert "&lt;script&gt;" in shown and "<script>" not in shown
+
+
+def test_passive_is_a_run_in_every_output(comparison, tmp_path):
+    """Issue 25 item 2: the Summary table, metrics.csv, the DataFrame, the notebook view,
+    the Dataset and the time series all list the passive reference, first, as one run."""
+    from finroll.report.comparison import comparison_document, write_comparison_report
+
+    assert "passive" not in comparison.runs  # not requested: the reference is still a run
+    expected = ["passive", "pid", "lqr"]
+    write_comparison_report(comparison, tmp_path)
+    assert list(unique_columns(tmp_path / "metrics.csv")["controller"]) == expected
+    assert list(comparison.to_dataframe()["controller"]) == expected
+    assert list(comparison.to_xarray()["controller"].values) == expected
+    series = pd.read_parquet(tmp_path / "timeseries.parquet")
+    assert list(series["controller"].unique()) == expected
+    page = comparison._repr_html_()
+    assert [page.index(f"<td>{n}</td>") for n in expected] == sorted(
+        page.index(f"<td>{n}</td>") for n in expected
+    )
+    summary = next(b for b in comparison_document(comparison).blocks if b.kind == "table")
+    assert [row[0] for row in summary.rows] == expected
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert [c["controller"] for c in data["controllers"]] == expected
+    # the passive row is the reference measured against itself: its std is its own
+    passive = comparison.to_dataframe().set_index("controller").loc["passive"]
+    assert passive["roll_reduction_pct"] == 0.0
+    std = np.std(comparison.reference.x[comparison.reference.t >= 15.0 - 1e-9, 0])
+    assert passive["std_roll_ss_deg"] == pytest.approx(np.degrees(std), rel=1e-12)

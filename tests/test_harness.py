@@ -157,7 +157,7 @@ def test_a_raising_controller_keeps_the_earlier_samples():
     )
     assert np.array_equal(bad.x, ok.x[:26]) and bad.t[-1] == 25 * sc.Ts
     assert len(bad.status) == len(bad.info) == 25
-    assert compute_metrics(bad)["error"] == 1.0
+    assert compute_metrics(bad)["stopped_early"] == 1.0
 
 
 def test_non_finite_command_stops_the_run():

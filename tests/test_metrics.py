@@ -92,7 +92,7 @@ def test_sinusoid_rms_significant_and_max():
     assert m["max_roll_deg"] == pytest.approx(5.0, rel=1e-12)
     assert m["max_rate_deg_s"] == pytest.approx(5.0 * W, rel=1e-12)
     assert math.isnan(m["roll_reduction_pct"])
-    assert m["error"] == 0.0 and m["failed_steps"] == 0.0
+    assert m["stopped_early"] == 0.0 and m["failed_steps"] == 0.0
     assert all(isinstance(v, float) for v in m.values())
 
 
@@ -158,7 +158,7 @@ def test_rms_fin_rate_of_a_constant_ramp():
 
 def test_error_flag():
     phi, _ = sinusoid()
-    assert compute_metrics(make_result(phi, error="boom"))["error"] == 1.0
+    assert compute_metrics(make_result(phi, error="boom"))["stopped_early"] == 1.0
 
 
 def test_timing_summary_and_deadline_misses():

@@ -22,7 +22,7 @@ from finroll.simulation.harness import SimResult, simulate
 from finroll.simulation.metrics import NO_MOTION_RAD, compute_metrics, metric_notes, timing_summary
 from finroll.simulation.outcome import StopRule, capsize_angle, integrator_growth
 
-KEPT = {"error", "n_steps", "duration_s"}
+KEPT = {"stopped_early", "n_steps", "duration_s"}
 
 NO_WAVE_ESTIMATE = "disturbance_estimation_rms_pct"
 
@@ -83,7 +83,7 @@ def test_a_ship_rolled_past_its_vanishing_angle_stops_as_capsized():
     assert "vanishing angle 125.6 deg" in r.error
     m = compute_metrics(r)
     assert {k for k, v in m.items() if not math.isnan(v)} == KEPT
-    assert m["n_steps"] == r.n_steps and m["error"] == 1.0
+    assert m["n_steps"] == r.n_steps and m["stopped_early"] == 1.0
     notes = metric_notes(r)
     assert set(notes) == set(m) - KEPT
     assert all(n.startswith("capsized at t = ") for n in notes.values())

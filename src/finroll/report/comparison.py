@@ -62,10 +62,10 @@ def _outcome(run: Any) -> str:
 
 
 def summary_rows(comparison: Comparison) -> list[list[Any]]:
-    """One row per controller: name, outcome, then ``SUMMARY_COLUMNS`` values."""
+    """One row per run, passive first: name, outcome, then ``SUMMARY_COLUMNS`` values."""
     return [
         [name, _outcome(run), *(_value(run, k) for k, _ in SUMMARY_COLUMNS)]
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
 
 
@@ -112,7 +112,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
             "event_time_s": ref.event_time,
             "error": ref.error,
         },
-        "controllers": [run.to_dict() for run in comparison.runs.values()],
+        "controllers": [run.to_dict() for run in comparison.all_runs().values()],
     }
 
 
@@ -228,7 +228,7 @@ def _authority_section(doc: Document, comparison: Comparison) -> None:
     )
     alpha_sat_deg = math.degrees(comparison.resolved.truth.alpha_sat)
     rows = []
-    for name, run in comparison.runs.items():
+    for name, run in comparison.all_runs().items():
         rr, fin = _value(run, "roll_reduction_pct"), _value(run, "rms_fin_deg")
         rows.append([name, rr, 100.0 * rr / bound, fin, 100.0 * fin / alpha_sat_deg])
     doc.table(

@@ -114,6 +114,7 @@ class Comparison:
     resolved: ResolvedScenario
     runs: dict[str, ControllerRun]
     reference: SimResult
+    _reference_run: ControllerRun | None = field(default=None, repr=False, compare=False)
 
     @property
     def scenario(self) -> Scenario:
@@ -130,14 +131,32 @@ class Comparison:
         """True when every requested run went to its end (the reference may not have)."""
         return all(r.outcome == OK for r in self.runs.values())
 
+    def all_runs(self) -> dict[str, ControllerRun]:
+        """Every run by label, the passive reference first: what every output lists.
+
+        The reference is the requested ``passive`` when there is one, else its own run
+        (metrics against itself: roll reduction 0). The Summary table, ``metrics.csv``,
+        :meth:`to_dataframe`, the notebook view, :meth:`to_xarray` and the time series
+        all list these runs, so they agree on what a run is.
+        """
+        ref = self.runs.get(REFERENCE) or self.reference_run
+        return {REFERENCE: ref, **{n: r for n, r in self.runs.items() if n != REFERENCE}}
+
+    @property
+    def reference_run(self) -> ControllerRun:
+        """The passive reference as a run: its metrics against itself (made once)."""
+        if self._reference_run is None:
+            self._reference_run = _evaluated(REFERENCE, self.reference, self.reference)
+        return self._reference_run
+
     def rows(self, plant: str | None = None) -> list[dict[str, Any]]:
-        """One tidy row per controller (:func:`finroll.simulation.frames.comparison_rows`)."""
+        """One tidy row per run, passive first (:func:`~finroll.simulation.frames.comparison_rows`)."""
         from finroll.simulation.frames import comparison_rows
 
         return comparison_rows(self, plant)
 
     def to_dataframe(self, plant: str | None = None) -> Any:
-        """The metrics as a tidy pandas DataFrame: a row per controller, told apart by the
+        """The metrics as a tidy pandas DataFrame: a row per run (passive first), told apart by the
         ``plant``, ``scenario``, ``seed`` and ``controller`` columns (``pandas.concat`` of
         several comparisons stays tidy). Needs pandas (``pip install "finroll[data]"``)."""
         import pandas as pd

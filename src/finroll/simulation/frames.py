@@ -141,7 +141,8 @@ def to_xarray(result: SimResult) -> Any:
 
 
 def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[dict[str, Any]]:
-    """One tidy row per controller: who, where, how it ended, every metric and timing.
+    """One tidy row per run, the passive reference first: who, where, how it ended, every
+    metric and timing.
 
     Columns: ``plant`` (default: the scenario's preset), ``scenario``, ``seed`` (the sea's;
     None for a regular or no sea), ``controller``, ``outcome``, ``event_time_s``, the metrics
@@ -163,7 +164,7 @@ def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[di
             **run.timing,
             "error_message": run.error or "",
         }
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
 
 
@@ -204,11 +205,11 @@ def result_html(result: SimResult) -> str:
 
 
 def comparison_html(comparison: Comparison) -> str:
-    """The notebook view of a comparison: one row per controller against passive."""
+    """The notebook view of a comparison: one row per run, passive (the reference) first."""
     sc = comparison.scenario
     rows: list[list[Any]] = [
         [name, run.outcome, *(run.metrics.get(k, math.nan) for k, _ in _SHOWN)]
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
     title = html.escape(f"Comparison on {sc.name} ({sc.duration:g} s, plant {sc.plant.preset})")
     return f"<b>{title}</b>{_table(['controller', 'outcome', *(t for _, t in _SHOWN)], rows)}"

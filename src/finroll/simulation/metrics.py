@@ -53,7 +53,7 @@ _FAILED = ("infeasible", "failed")
 #: the rounding of a ship at rest (exactly 0 in a calm sea from rest; 2e-16 rad per rad).
 NO_MOTION_RAD = 1e-9
 #: The keys :func:`compute_metrics` keeps for a run that stopped early.
-_KEPT = ("error", "n_steps", "duration_s")
+_KEPT = ("stopped_early", "n_steps", "duration_s")
 _REDUCTIONS = ("roll_reduction_pct", "max_roll_reduction_pct")
 #: Exposure time of the MSI of :func:`compute_metrics` [h] (the only one the fit is for).
 MSI_EXPOSURE_H = 2.0
@@ -156,10 +156,11 @@ def compute_metrics(
         |alpha_m| at alpha_sat), ``time_at_rate_limit_pct`` (steps whose peak rate reaches the
         slew limit), ``max_alpha_e_deg``, ``max_alpha_e_over_stall``, ``stall_fraction``
         (share of samples with |alpha_e| > alpha_stall, in [0, 1]); ``failed_steps`` (status
-        infeasible or failed), ``error`` (1.0 if the run stopped early), ``n_steps``,
+        infeasible or failed), ``stopped_early`` (1.0 if the run stopped early: failed, capsized
+        or diverged; named so, not ``error``, which read as a tracking error), ``n_steps``,
         ``duration_s`` (simulated); ``msi_pct``, the roll-induced motion sickness incidence
         [%] after the transient at the deck edge of the truth plant (:func:`deck_edge`, 2 h
-        exposure, :func:`motion_sickness_incidence`). Every one but ``error``, ``n_steps`` and
+        exposure, :func:`motion_sickness_incidence`). Every one but ``stopped_early``, ``n_steps`` and
         ``duration_s`` is NaN for a run whose ``outcome`` is not "ok"; the reductions are NaN
         without a reference, against one that is not "ok", and against one whose std (or max)
         |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with fewer than 3 samples
@@ -202,7 +203,7 @@ def compute_metrics(
         max_alpha_e_over_stall=_max_abs(result.alpha_e) / lim.alpha_stall,
         stall_fraction=float(np.mean(np.abs(result.alpha_e) > lim.alpha_stall)),
         failed_steps=float(np.isin(result.status, _FAILED).sum()),
-        error=float(result.error is not None),
+        stopped_early=float(result.error is not None),
         n_steps=float(result.n_steps),
         duration_s=float(result.t[-1] - result.t[0]),
     )
