@@ -150,7 +150,7 @@ class Comparison:
         return self._reference_run
 
     def rows(self, plant: str | None = None) -> list[dict[str, Any]]:
-        """One tidy row per run, passive first (:func:`~finroll.simulation.frames.comparison_rows`)."""
+        """One tidy row per run, passive first (:func:`.frames.comparison_rows`)."""
         from finroll.simulation.frames import comparison_rows
 
         return comparison_rows(self, plant)
