@@ -163,8 +163,9 @@ def compute_metrics(
         exposure, :func:`motion_sickness_incidence`). Every one but ``stopped_early``,
         ``n_steps`` and ``duration_s`` is NaN for a run whose ``outcome`` is not "ok"; the
         reductions are NaN without a reference, against one that is not "ok", and against one
-        whose std (or max) |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with fewer than 3 samples
-        after the transient or without the truth plant (``result.truth``); the estimation
+        whose std (or max) |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with
+        fewer than 3 samples after the transient or without the truth plant
+        (``result.truth``); the estimation
         errors ``estimation_rms_roll_deg``, ``estimation_rms_rate_deg_s`` and
         ``disturbance_estimation_rms_pct`` (:mod:`.estimation_metrics`).
         :func:`metric_notes` gives the reasons.
