@@ -130,6 +130,9 @@ def comparison_document(
         f"{'as in [sensors]' if sc.sensors is not None else 'perfect'}; command delay: "
         f"{sc.controller.command_delay}."
     )
+    from finroll.report.reading import reading_notes
+
+    doc.first_screen(reading_notes(comparison))
     doc.heading("Summary")
     header = ["controller", "outcome", *(t for _, t in SUMMARY_COLUMNS)]
     doc.table(header, summary_rows(comparison))

@@ -152,11 +152,17 @@ class Document:
     blocks: list[Heading | Paragraph | Bullets | Table | FigureRef] = field(default_factory=list)
     files: dict[str, bytes] = field(default_factory=dict)
     figure_format: FigureFormat = "png"
+    lead: list[str] = field(default_factory=list)
     _anchors: set[str] = field(default_factory=set, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.figure_format not in _MIME:
             raise ValueError(f"figure_format = {self.figure_format!r}: must be 'png' or 'svg'")
+
+    def first_screen(self, items: Sequence[str]) -> None:
+        """Set what a reader must see first: a boxed list under the title, before the contents
+        (what the comparison shows, e.g. that the fins lack authority)."""
+        self.lead = [str(i) for i in items]
 
     def heading(self, text: str, level: int = 2) -> None:
         """Add a heading (level 2 or deeper; the title is level 1). It is listed in the TOC."""
@@ -234,6 +240,8 @@ class Document:
     def to_markdown(self) -> str:
         """The document as Markdown (figures linked as files, a linked table of contents)."""
         out = [f"# {_md_text(self.title)}", ""]
+        if self.lead:
+            out += ["**What this shows**", ""] + [f"- {_md_text(i)}" for i in self.lead] + [""]
         heads = self.headings()
         if heads:
             top = min(h.level for h in heads)

@@ -9,12 +9,21 @@ reduces the steady roll by more than ``100 (4 / pi) M_fin / tau0`` %: 26.8 % on
 the lift lost at the flow angle and the actuator lag keep any real law a few percent below.
 
 The bound is defined for a regular wave; an irregular sea has no single amplitude to set
-against (:func:`regular_sea_bound_pct` returns None there).
+against (:func:`regular_sea_bound_pct` returns None there). On any sea
+:func:`any_sea_bound_pct` bounds the reduction of the roll's standard deviation instead:
+for the linearised hull the roll is ``phi = H tau_d + H M`` with ``|M| <= M_fin``, so
+``std(H M) <= max |H(j w)| M_fin`` and, std being a seminorm, no controller reduces
+``std(phi)`` below ``std(phi_passive) - max |H| M_fin``: the reduction is at most
+``100 max|H| M_fin / std(phi_passive)`` %. On a regular wave at resonance it is
+``sqrt(2) / (4 / pi)`` = 1.11 times the regular bound (it allows any waveform of the moment,
+the regular one only its fundamental); on ``ss6`` it is 16.5 %, on ``ss6-fins4`` 65 %.
+:func:`authority_bound` picks the one that applies.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,8 +34,16 @@ from finroll.units import to_deg
 
 if TYPE_CHECKING:
     from finroll.scenario import ResolvedScenario
+    from finroll.simulation.result import SimResult
 
-__all__ = ["fin_authority", "regular_sea_bound_pct"]
+__all__ = [
+    "AuthorityBound",
+    "any_sea_bound_pct",
+    "authority_bound",
+    "fin_authority",
+    "regular_sea_bound_pct",
+    "roll_response_peak",
+]
 
 
 def fin_authority(params: ShipParams, wave_moment_amplitude: float) -> dict[str, float]:
@@ -74,3 +91,101 @@ def regular_sea_bound_pct(resolved: ResolvedScenario) -> float | None:
     if not tau0 > 0.0:
         return None
     return fin_authority(resolved.truth, tau0)["reduction_bound_pct"]
+
+
+def roll_response_peak(params: ShipParams) -> float:
+    """``max_w |phi / tau_d (j w)|`` [rad/(N m)] of the plant linearised upright.
+
+    From the continuous Jacobians of the one model (:func:`finroll.plant.linearize.linearize`):
+    a grid of 4001 frequencies over ``[0.05, 5] w_n``, refined by a bounded scalar search
+    about the largest grid value. For the one-degree-of-freedom roll equation it is
+    ``1 / (Delta GM 2 zeta sqrt(1 - zeta^2))``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from finroll.plant.linearize import linearize
+    from finroll.plant.model import RollModel
+
+    lin = linearize(RollModel(params))
+    A, e = lin.A, lin.E[:, 0]
+    eye = np.eye(A.shape[0])
+
+    def gain(w: float) -> float:
+        return float(abs(np.linalg.solve(1j * w * eye - A, e)[0]))
+
+    wn = params.natural_frequency
+    grid = np.linspace(0.05 * wn, 5.0 * wn, 4001)
+    i = int(np.argmax([gain(w) for w in grid]))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    best = minimize_scalar(lambda w: -gain(w), bounds=(lo, hi), method="bounded")
+    return max(gain(float(best.x)), gain(float(grid[i])))
+
+
+def any_sea_bound_pct(params: ShipParams, passive_roll_std: float) -> float | None:
+    """The most a controller can reduce ``std(phi)`` by on any sea [%] (module docstring).
+
+    Parameters
+    ----------
+    params : ShipParams
+        The truth plant.
+    passive_roll_std : float [rad]
+        Standard deviation of the passive roll after the transient.
+
+    Returns
+    -------
+    float or None
+        ``min(100, 100 max|H| M_fin / passive_roll_std)``; None without roll motion.
+    """
+    if not passive_roll_std > 0.0:
+        return None
+    m_fin = fin_authority(params, 1.0)["fin_moment_N_m"]
+    return min(100.0, 100.0 * roll_response_peak(params) * m_fin / passive_roll_std)
+
+
+@dataclass(frozen=True)
+class AuthorityBound:
+    """The fin-authority bound that applies to a comparison.
+
+    Attributes
+    ----------
+    bound_pct : float
+        No controller reduces the roll by more [%].
+    kind : {"regular", "any sea"}
+        :func:`regular_sea_bound_pct` (steady amplitude on a regular wave) or
+        :func:`any_sea_bound_pct` (standard deviation, any sea).
+    fin_moment_N_m : float
+        Fin pair moment at ``alpha_sat``, zero roll rate [N m].
+    static_heel_deg : float
+        That moment held against the hull's stiffness [deg].
+    fin_roll_deg : float
+        The largest roll the fin moment can drive at any frequency, ``max|H| M_fin`` [deg]
+        (the ``any sea`` bound's numerator).
+    """
+
+    bound_pct: float
+    kind: str
+    fin_moment_N_m: float
+    static_heel_deg: float
+    fin_roll_deg: float
+
+
+def authority_bound(resolved: ResolvedScenario, reference: SimResult) -> AuthorityBound | None:
+    """The regular-wave bound on a regular sea, else the any-sea bound from the passive run.
+
+    None when the passive reference did not go to its end or has no roll after the transient.
+    """
+    if not reference.ok:
+        return None
+    truth = resolved.truth
+    fin = fin_authority(truth, 1.0)
+    fin_roll = float(to_deg(roll_response_peak(truth) * fin["fin_moment_N_m"]))
+    regular = regular_sea_bound_pct(resolved)
+    if regular is not None:
+        bound, kind = regular, "regular"
+    else:
+        phi = reference.x[reference.t >= resolved.transient - 1e-9, 0]
+        any_sea = any_sea_bound_pct(truth, float(np.std(phi))) if phi.size > 1 else None
+        if any_sea is None:
+            return None
+        bound, kind = any_sea, "any sea"
+    return AuthorityBound(bound, kind, fin["fin_moment_N_m"], fin["static_heel_deg"], fin_roll)
