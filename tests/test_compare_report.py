@@ -52,7 +52,7 @@ def test_compare_writes_every_file(tmp_path, capsys):
     assert expected <= names
     assert not [n for n in names if n.startswith(".staging")]  # nothing half-written left
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 3  # self-contained
+    assert html.count("data:image/png;base64,") == 5  # self-contained
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert [r["controller"] for r in rows] == ["passive", "pid", "lqr"]
     data = json.loads((out / "results.json").read_text())
@@ -195,5 +195,5 @@ def test_compare_writes_svg_figures_on_request(tmp_path):
     assert {"time_series.svg", "step_times.svg", "wave_moment.svg"} <= names
     assert not [n for n in names if n.endswith(".png")]
     html = (out / "report.html").read_text()
-    assert html.count("data:image/svg+xml;base64,") == 3
+    assert html.count("data:image/svg+xml;base64,") == 5
     assert (out / "time_series.svg").read_text().lstrip().startswith("<?xml")

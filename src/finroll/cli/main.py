@@ -98,11 +98,13 @@ def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = 
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run one controller on one scenario; print or write its metrics and timing as JSON."""
+    """Run one controller on one scenario; print one line, its metrics as JSON on request."""
+    from finroll.report.reading import run_line
     from finroll.simulation.comparison import run_comparison
 
     sc = _prepare(args.scenario, [args.controller], args.estimator)
-    check_output_file(args.json or "-", "--json")
+    if args.json:
+        check_output_file(args.json, "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
     comparison = run_comparison(
@@ -110,9 +112,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     run = comparison.runs[args.controller]
     payload = {"scenario": comparison.scenario.name, **run.to_dict()}
-    _write_json(payload, args.json or "-")
+    if args.json:
+        _write_json(payload, args.json)
     if args.plot and run.result is not None:
         _write_roll_plot(comparison, args.controller, args.plot)
+    human = sys.stderr if args.json == "-" else sys.stdout  # stdout then carries only JSON
+    print(f"finroll run: {run_line(comparison, args.controller)}", file=human)
     _say("run", comparison.problems())
     return 0 if comparison.ok else 1
 
@@ -145,8 +150,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         memory_limit_gb=args.max_memory_gb,
     )
     written = write_comparison_report(comparison, args.out, fronts, args.figures)
-    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
+    from finroll.report.reading import compare_line
+
+    print(f"wrote {len(written)} files to {args.out}/ (open {Path(args.out) / 'report.html'})")
     _say("compare", comparison.problems())
+    print(f"finroll compare: {compare_line(comparison)}")
     return 0 if comparison.ok else 1
 
 
@@ -272,7 +280,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run one controller on one scenario")
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
     p.add_argument("--controller", required=True, help="registered controller name")
-    p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
+    p.add_argument(
+        "--json",
+        metavar="FILE",
+        help="also write the metrics and timing as JSON ('-': stdout, which then holds only "
+        "the JSON; the summary line goes to stderr)",
+    )
     p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
     memory_option(p)
     p.set_defaults(func=cmd_run)

@@ -3,7 +3,10 @@
 ``write_comparison_report`` writes ``report.md``, a self-contained ``report.html``,
 ``metrics.csv`` (tidy, :meth:`Comparison.rows`), ``timeseries.parquet`` (every run's samples;
 ``.csv`` without pyarrow), ``results.json`` and the PNG figures (roll angle, roll rate, fin angle,
-effective angle of attack against the stall limit, wave moment, step-time distribution). A run
+effective angle of attack against the stall limit, the same zoomed on the largest passive
+roll, the roll spectrum, wave moment, step-time distribution). Its first screen says what the
+comparison shows (:mod:`finroll.report.reading`). The passive reference is a run in every
+table and file (:meth:`Comparison.all_runs`). A run
 that did not go to its end shows its outcome and time in the table and in "Runs that stopped
 early", and its performance figures are blank (null in ``results.json``), never numbers.
 """
@@ -19,7 +22,13 @@ from finroll.csvtable import csv_text
 from finroll.io import dumps_strict
 from finroll.report.document import Document, FigureFormat
 from finroll.report.estimate_figure import plot_estimate
-from finroll.report.figures import plot_step_times, plot_time_series, plot_wave_moment
+from finroll.report.figures import (
+    plot_roll_spectrum,
+    plot_step_times,
+    plot_time_series,
+    plot_wave_moment,
+    zoom_window,
+)
 from finroll.simulation.comparison import Comparison
 from finroll.sweep.tables import have_pyarrow
 
@@ -153,11 +162,25 @@ def comparison_document(
             plot_wave_moment(comparison.reference),
             "Wave roll moment tau_d (identical for every controller).",
         )
+        shown = {"passive": comparison.reference, **results}
         doc.figure(
             "time_series.png",
-            plot_time_series(results),
+            plot_time_series(shown),
             "Roll angle, roll rate, mechanical fin angle (with its limit) and effective angle "
-            "of attack (with the stall limit) of every controller, on one time axis.",
+            "of attack (with the stall limit) of every run, on one time axis.",
+        )
+        t0, t1 = zoom_window(comparison.reference)
+        doc.figure(
+            "time_series_zoom.png",
+            plot_time_series(shown, window=(t0, t1)),
+            f"The same, zoomed on {t0:g}-{t1:g} s (about the largest passive roll after the "
+            "transient): the individual swings and fin strokes.",
+        )
+        doc.figure(
+            "roll_spectrum.png",
+            plot_roll_spectrum(shown),
+            "Roll spectrum of every run after the transient (Welch, 128 s Hann segments): "
+            "where in frequency each controller takes roll off, or adds it.",
         )
         estimated = [r for r in results.values() if r.estimator != "ideal"]
         if estimated:

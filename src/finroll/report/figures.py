@@ -25,10 +25,12 @@ __all__ = [
     "SERIES",
     "STACKED",
     "Series",
+    "plot_roll_spectrum",
     "plot_series",
     "plot_step_times",
     "plot_time_series",
     "plot_wave_moment",
+    "zoom_window",
 ]
 
 
@@ -60,11 +62,20 @@ def _new_axes(height: float) -> tuple[Figure, Axes]:
     return fig, ax
 
 
-def _draw_series(ax: Axes, results: Mapping[str, SimResult], what: str) -> None:
-    """The runs' ``what`` series on ``ax``, the limit it is held to, the axis labels."""
+def _draw_series(
+    ax: Axes,
+    results: Mapping[str, SimResult],
+    what: str,
+    window: tuple[float, float] | None = None,
+) -> None:
+    """The runs' ``what`` series on ``ax`` (within ``window`` [s] when given), the limit it
+    is held to, the axis labels."""
     series = SERIES[what]
     for i, (name, res) in enumerate(results.items()):
         t, y = series.get(res)
+        if window is not None:
+            keep = (t >= window[0]) & (t <= window[1])
+            t, y = t[keep], y[keep]
         # colour and line style both change, so a run that lies on another stays visible
         ax.plot(t, y, label=name, lw=1.2, color=f"C{i % 10}", ls=_LINE_STYLES[i % 4])
     first = next(iter(results.values()))
@@ -129,6 +140,7 @@ def plot_time_series(
     title: str = "",
     *,
     axes: None = None,
+    window: tuple[float, float] | None = None,
 ) -> Figure: ...
 @overload
 def plot_time_series(
@@ -137,6 +149,7 @@ def plot_time_series(
     title: str = "",
     *,
     axes: Sequence[Axes],
+    window: tuple[float, float] | None = None,
 ) -> list[Axes]: ...
 def plot_time_series(
     results: Mapping[str, SimResult],
@@ -144,6 +157,7 @@ def plot_time_series(
     title: str = "",
     *,
     axes: Sequence[Axes] | None = None,
+    window: tuple[float, float] | None = None,
 ) -> Figure | list[Axes]:
     """Several time series stacked on one shared time axis, one panel each, one legend.
 
@@ -158,6 +172,8 @@ def plot_time_series(
     axes : sequence of matplotlib Axes, optional
         One per panel, to draw into (sharing their x axis is the caller's choice then); a new
         figure when None.
+    window : (float, float), optional
+        Draw only ``t0 <= t <= t1`` [s] (a zoom: :func:`zoom_window`).
 
     Returns
     -------
@@ -173,7 +189,7 @@ def plot_time_series(
         if len(panels) != len(what):
             raise ValueError(f"axes: {len(panels)} given for {len(what)} panels")
     for panel, key in zip(panels, what, strict=True):
-        _draw_series(panel, results, key)
+        _draw_series(panel, results, key, window)
         panel.set_title(SERIES[key].title, loc="left", fontsize="medium")
     panels[-1].set_xlabel("time t [s]")
     handles: dict[str, Any] = {}
@@ -238,4 +254,53 @@ def plot_step_times(
     target.grid(alpha=0.3, which="both", axis="y")
     target.legend(**_OUTSIDE)
     target.set_title("controller step time")
+    return target if fig is None else fig
+
+
+def zoom_window(reference: SimResult, span: float = 120.0) -> tuple[float, float]:
+    """A ``span`` [s] long window centred on the passive run's largest roll after the
+    transient (inside the run): where the controllers' differences show."""
+    t, phi = reference.t, np.abs(reference.x[:, 0])
+    after = t >= reference.transient - 1e-9
+    if not after.any():
+        after = np.ones_like(t, dtype=bool)
+    centre = float(t[after][np.argmax(phi[after])])
+    start = min(max(centre - span / 2.0, float(t[0])), max(float(t[-1]) - span, float(t[0])))
+    return start, min(start + span, float(t[-1]))
+
+
+@overload
+def plot_roll_spectrum(results: Mapping[str, SimResult], *, ax: None = None) -> Figure: ...
+@overload
+def plot_roll_spectrum(results: Mapping[str, SimResult], *, ax: Axes) -> Axes: ...
+def plot_roll_spectrum(
+    results: Mapping[str, SimResult], *, ax: Axes | None = None
+) -> Figure | Axes:
+    """The roll spectrum of each run after its transient [deg^2/(rad/s)] against frequency
+    [rad/s] up to four times the highest peak (:func:`finroll.simulation.spectrum.roll_spectrum`,
+    Welch): the area under each curve is the roll variance.
+
+    Returns
+    -------
+    Figure (new) or the given Axes
+    """
+    from finroll.simulation.spectrum import roll_spectrum
+
+    fig, target = _new_axes(3.6) if ax is None else (None, ax)
+    top = 0.0
+    for i, (name, res) in enumerate(results.items()):
+        phi = res.x[res.t >= res.transient - 1e-9, 0]
+        if phi.size < 8:
+            continue
+        omega, density = roll_spectrum(np.rad2deg(phi), res.Ts)
+        top = max(top, float(omega[np.argmax(density)]))
+        target.plot(omega, density, label=name, lw=1.2, color=f"C{i % 10}", ls=_LINE_STYLES[i % 4])
+    if top > 0:
+        target.set_xlim(0.0, min(4.0 * top, float(np.pi / next(iter(results.values())).Ts)))
+    target.set_xlabel("frequency omega [rad/s]")
+    target.set_ylabel("roll PSD [deg^2/(rad/s)]")
+    target.set_ylim(bottom=0.0)
+    target.grid(alpha=0.3)
+    target.legend(**_OUTSIDE)
+    target.set_title("roll spectrum after the transient (Welch)")
     return target if fig is None else fig

@@ -24,7 +24,14 @@ if TYPE_CHECKING:
     from finroll.simulation.authority import AuthorityBound
     from finroll.simulation.comparison import Comparison, ControllerRun
 
-__all__ = ["AT_LIMIT_PCT", "LOW_AUTHORITY_PCT", "authority_note", "reading_notes"]
+__all__ = [
+    "AT_LIMIT_PCT",
+    "LOW_AUTHORITY_PCT",
+    "authority_note",
+    "compare_line",
+    "reading_notes",
+    "run_line",
+]
 
 #: A bound below this [%]: no controller can take even a quarter of the roll off, so the
 #: fins "lack authority" and the report points to the sized presets.
@@ -145,3 +152,48 @@ def reading_notes(comparison: Comparison) -> list[str]:
         _lqr_mpc_note(comparison),
     ]
     return [n for n in notes if n]
+
+
+def _pct(value: float) -> str:
+    return f"{value:.1f} %" if math.isfinite(value) else "-"
+
+
+def compare_line(comparison: Comparison) -> str:
+    """One line on what a comparison found: each run's roll reduction, the bound, the
+    passive roll (``finroll compare`` ends with it)."""
+    from finroll.simulation.authority import authority_bound
+
+    sc = comparison.scenario
+    parts = [
+        f"{n} {_pct(r.metrics.get('roll_reduction_pct', math.nan))}"
+        if r.outcome == "ok"
+        else f"{n} {r.outcome}"
+        for n, r in comparison.runs.items()
+        if n != "passive"
+    ]
+    text = f"{sc.name} ({sc.duration:g} s): roll reduction " + (", ".join(parts) or "-")
+    bound = authority_bound(comparison.resolved, comparison.reference)
+    if bound is not None:
+        text += f"; at most {bound.bound_pct:.3g} % possible"
+        if bound.bound_pct < LOW_AUTHORITY_PCT:
+            sized = _sized_presets(sc.name)
+            text += " (the fins lack authority" + (f": try {sized[0]})" if sized else ")")
+    rms = comparison.reference_run.metrics.get("rms_roll_ss_deg", math.nan)
+    return text + f"; passive RMS roll {rms:.3g} deg after the transient"
+
+
+def run_line(comparison: Comparison, name: str) -> str:
+    """One line on one run: how it ended, its roll and fin figures against passive."""
+    run = comparison.runs[name]
+    sc = comparison.scenario
+    head = f"{name} on {sc.name} ({sc.duration:g} s)"
+    if run.outcome != "ok":
+        return f"{head}: {run.error or run.outcome}"
+    m = run.metrics
+    ref = comparison.reference_run.metrics.get("rms_roll_ss_deg", math.nan)
+    return (
+        f"{head}: RMS roll {m['rms_roll_ss_deg']:.3g} deg after the transient (passive "
+        f"{ref:.3g} deg), roll reduction {_pct(m['roll_reduction_pct'])}, max fin "
+        f"{m['max_fin_deg']:.3g} deg, at the fin limit {m['time_at_angle_limit_pct']:.2g} % "
+        "of the time"
+    )
