@@ -31,6 +31,7 @@ nav:
   - The container ship (4-DOF): son-nomoto.md
   - Write a controller: writing-a-controller.md
   - Tutorial: tutorial.ipynb
+  - Glossary: glossary.md
   - Mutation testing: mutation-testing.md
   - API reference:
       - plant: api/plant.md

@@ -84,3 +84,38 @@ def test_sized_fins_have_authority_and_no_such_warning():
     assert bound is not None and bound.bound_pct > 50.0
     lead = " ".join(comparison_document(cmp).lead)
     assert "Fin authority" in lead and "lack the authority" not in lead
+
+
+def test_every_word_of_the_summary_is_in_the_glossary_and_the_docs_page():
+    """Item 4: the jargon of the Summary table has a glossary entry; docs/glossary.md is
+    the report's glossary."""
+    from pathlib import Path
+
+    from finroll.report.comparison import SUMMARY_COLUMNS
+    from finroll.report.glossary import GLOSSARY, glossary_markdown
+
+    jargon = {
+        "max alpha_e [deg]": "alpha_e",
+        "stall share": "stall share",
+        "at fin limit [%]": "at fin limit",
+        "at rate limit [%]": "at rate limit",
+        "step p50 [ms]": "step p50, step p95",
+        "step p95 [ms]": "step p50, step p95",
+        "solver p50 [ms]": "solver p50",
+        "deadline misses": "deadline misses",
+        "failed steps": "failed steps",
+        "roll reduction [%]": "roll reduction (RR)",
+        "RMS roll after transient [deg]": "after transient",
+    }
+    titles = {t for _, t in SUMMARY_COLUMNS}
+    assert set(jargon) <= titles
+    assert {"rho", "Bryson", "stopped_early"} | set(jargon.values()) <= set(GLOSSARY)
+    page = (Path(__file__).resolve().parents[1] / "docs" / "glossary.md").read_text()
+    assert page.endswith(glossary_markdown())
+
+
+def test_the_report_ends_with_its_glossary(ss6_short, tmp_path):
+    write_comparison_report(ss6_short, tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    assert "## Glossary" in md and "- alpha_e: the effective angle of attack" in md
+    assert md.rindex("## ") == md.index("## Glossary")  # the last section

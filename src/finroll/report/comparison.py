@@ -281,11 +281,13 @@ def write_comparison_report(
     each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``.
     """
     from finroll.report.equal_effort import add_equal_effort_section
+    from finroll.report.glossary import add_glossary_section
 
     doc = comparison_document(comparison, figure_format=figure_format)
     _authority_section(doc, comparison)
     for source, data in fronts:
         add_equal_effort_section(doc, data, source)
+    add_glossary_section(doc)
     doc.attach("metrics.csv", metrics_csv(comparison))
     doc.attach(*timeseries_table(comparison))
     doc.attach("results.json", dumps_strict(results_json(comparison), indent=2) + "\n")
