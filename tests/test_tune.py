@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import shlex
 import math
 import tomllib
 
@@ -122,7 +123,11 @@ def paper_tune(tmp_path_factory):
 def test_tune_json_layout_and_strict(paper_tune):
     out, _ = paper_tune
     data = json.loads((out.parent / "fronts.json").read_text())
-    assert set(data) == {"scenario", "authority_bound_pct", "controllers"}
+    assert set(data) == {"scenario", "authority_bound_pct", "controllers", "provenance"}
+    prov = data["provenance"]  # issue 25 item 5: version, command, seeds, chosen options
+    assert prov["command"].startswith("finroll tune ") and prov["finroll_version"]
+    assert prov["seeds"] == {"training": [1, 2, 3], "held_out": [11, 12, 13]}
+    assert set(prov["controllers"]) == {"mpc-qp", "pid"}
     assert data["scenario"] == "paper" and data["authority_bound_pct"] == pytest.approx(
         26.79, abs=0.01
     )
@@ -167,10 +172,14 @@ def test_tuned_toml_holds_the_best_points_options(paper_tune):
 
 def test_resume_reuses_every_row(paper_tune, capsys):
     out, args = paper_tune
-    before = (out / "tune.json").read_text()
+    before = json.loads((out / "tune.json").read_text())
     assert main(args) == 0
     assert "0 runs now, 6 reused" in capsys.readouterr().err
-    assert (out / "tune.json").read_text() == before
+    after = json.loads((out / "tune.json").read_text())
+    # the same numbers; the provenance names the new command line (this one has no --json)
+    assert after.pop("provenance")["command"] == shlex.join(["finroll", *args])
+    before.pop("provenance")
+    assert after == before
 
 
 def test_budget_picks_the_best_point_within_it(tmp_path, paper_tune):

@@ -111,7 +111,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         sc, [args.controller], progress=step_reporter(), memory_limit_gb=args.max_memory_gb
     )
     run = comparison.runs[args.controller]
-    payload = {"scenario": comparison.scenario.name, **run.to_dict()}
+    payload = {
+        "scenario": comparison.scenario.name,
+        **run.to_dict(),
+        "provenance": comparison.provenance(),
+    }
     if args.json:
         _write_json(payload, args.json)
     if args.plot and run.result is not None:
@@ -363,6 +367,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a usage error already printed in one line
         return exc.code if isinstance(exc.code, int) else 2
+    from finroll.provenance import set_command
+
+    set_command(list(sys.argv[1:] if argv is None else argv))  # recorded in every output
     try:
         return int(args.func(args) or 0)
     except (FinrollError, FileNotFoundError) as exc:

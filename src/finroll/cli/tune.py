@@ -85,7 +85,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=not args.no_progress,
     )
-    written = write_tune_outputs(result, args.out)
+    written = write_tune_outputs(result, args.out, tune_spec)
     text = dumps_strict(result.data, indent=2)
     if args.json == "-":
         print(text)

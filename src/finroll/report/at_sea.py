@@ -292,13 +292,23 @@ def write_studies_report(
     (:func:`finroll.report.equal_effort.load_fronts`), each adding an equal-effort table.
     ``studies.json`` is standard JSON: a number that is NaN or infinite (no value) is ``null``.
     """
+    from finroll.provenance import provenance
     from finroll.report.equal_effort import add_equal_effort_section
+    from finroll.report.provenance import add_provenance_section
 
     doc = studies_document(tables)
     for source, data in fronts:
         add_equal_effort_section(doc, data, source)
+    settings = tables.get("settings", {})
+    record = provenance(
+        seeds={"per_sea_state": settings.get("seeds"), "sizing": settings.get("sizing_seeds")},
+        runs="the resolved options of every run are in its row (options_json) of the "
+        "studies' run stores",
+    )
+    tables = {"provenance": record, **tables}
+    add_provenance_section(doc, record)
     for name, entries in tables.items():
-        if entries and isinstance(entries, list):
+        if entries and isinstance(entries, list) and name != "provenance":
             doc.attach(f"{name}.csv", csv_text(entries))
     doc.attach("studies.json", dumps_strict(tables, indent=2) + "\n")
     return doc.write(out_dir, keep=campaign_folders(Path(out_dir)))

@@ -86,12 +86,28 @@ def metrics_csv(comparison: Comparison, plant: str | None = None) -> str:
 def timeseries_table(comparison: Comparison) -> tuple[str, bytes]:
     """``(file name, bytes)`` of every run's time series, the reference first, one table.
 
-    Parquet (``timeseries.parquet``, the units in the schema's metadata) when pyarrow is
-    installed, else CSV; the columns of :meth:`finroll.simulation.result.SimResult.to_csv`.
+    Parquet (``timeseries.parquet``, the units and the provenance in the schema's metadata,
+    keys ``finroll.units`` and ``finroll.provenance``) when pyarrow is installed, else CSV;
+    the columns ``plant``, ``scenario``, ``seed``, ``controller`` (the key of
+    ``metrics.csv``: the two join on it), then those of
+    :meth:`finroll.simulation.result.SimResult.to_csv`.
     """
     from finroll.simulation.frames import SERIES, sample_columns
 
-    columns = [sample_columns(r, label) for label, r in comparison.results().items()]
+    key = comparison.rows()[0]  # plant, scenario, seed as metrics.csv has them
+    columns = []
+    for label, r in comparison.results().items():
+        samples = sample_columns(r, label)
+        n1 = r.t.size
+        columns.append(
+            {
+                "plant": [key["plant"]] * n1,
+                "scenario": samples.pop("scenario"),
+                "seed": [key["seed"]] * n1,
+                "controller": samples.pop("controller"),
+                **samples,
+            }
+        )
     if not have_pyarrow():
         rows = [
             dict(zip(c, v, strict=True)) for c in columns for v in zip(*c.values(), strict=True)
@@ -104,7 +120,12 @@ def timeseries_table(comparison: Comparison) -> tuple[str, bytes]:
         [pa.table({k: list(v) if k == "status" else v for k, v in c.items()}) for c in columns]
     )
     units = {"t_s": "s", **{n: u for n, u, _, _ in SERIES if u}}
-    table = table.replace_schema_metadata({"finroll.units": dumps_strict(units)})
+    table = table.replace_schema_metadata(
+        {
+            "finroll.units": dumps_strict(units),
+            "finroll.provenance": dumps_strict(comparison.provenance()),
+        }
+    )
     buf = pa.BufferOutputStream()
     pq.write_table(table, buf)
     return "timeseries.parquet", buf.getvalue().to_pybytes()
@@ -114,6 +135,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
     """``results.json``: the scenario, the reference's outcome, and per controller its row."""
     ref = comparison.reference
     return {
+        "provenance": comparison.provenance(),
         "scenario": comparison.scenario.to_dict(),
         "reference": {
             "controller": "passive",
@@ -282,11 +304,13 @@ def write_comparison_report(
     """
     from finroll.report.equal_effort import add_equal_effort_section
     from finroll.report.glossary import add_glossary_section
+    from finroll.report.provenance import add_provenance_section
 
     doc = comparison_document(comparison, figure_format=figure_format)
     _authority_section(doc, comparison)
     for source, data in fronts:
         add_equal_effort_section(doc, data, source)
+    add_provenance_section(doc, comparison.provenance())
     add_glossary_section(doc)
     doc.attach("metrics.csv", metrics_csv(comparison))
     doc.attach(*timeseries_table(comparison))

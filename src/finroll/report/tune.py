@@ -20,7 +20,13 @@ from finroll.io import dumps_strict
 from finroll.report.document import Document
 from finroll.studies.tuning.tune import CAMPAIGNS, TuneResult
 
-__all__ = ["front_table_rows", "plot_fronts", "tuned_toml", "write_tune_outputs"]
+__all__ = [
+    "front_table_rows",
+    "plot_fronts",
+    "tune_provenance",
+    "tuned_toml",
+    "write_tune_outputs",
+]
 
 
 def _toml_value(value: Any) -> str:
@@ -174,9 +180,30 @@ def _document(result: TuneResult) -> Document:
     return doc
 
 
-def write_tune_outputs(result: TuneResult, out: str | Path) -> list[Path]:
-    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``."""
+def tune_provenance(result: TuneResult, spec: Any = None) -> dict[str, Any]:
+    """Where a tune came from (:func:`finroll.provenance.provenance`): version, command, the
+    training and held-out seeds (``spec``, a :class:`~finroll.studies.tuning.TuneSpec`;
+    None for the defaults of :func:`~finroll.studies.tuning.run_tune`) and the chosen
+    options of each controller."""
+    from finroll.provenance import provenance
+
+    seeds = {
+        "training": list(getattr(spec, "seeds", None) or (1, 2, 3)),
+        "held_out": list(getattr(spec, "held_out_seeds", None) or (11, 12, 13)),
+    }
+    chosen = {name: {"options": options} for name, options in result.tuned.items()}
+    return provenance(controllers=chosen, scenario=result.data["scenario"], seeds=seeds)
+
+
+def write_tune_outputs(result: TuneResult, out: str | Path, spec: Any = None) -> list[Path]:
+    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``;
+    ``tune.json`` and the report carry :func:`tune_provenance`."""
+    from finroll.report.provenance import add_provenance_section
+
+    record = tune_provenance(result, spec)
+    result.data["provenance"] = record
     doc = _document(result)
+    add_provenance_section(doc, record)
     doc.attach("tune.json", dumps_strict(result.data, indent=2) + "\n")
     header = (
         f"finroll tune on {result.data['scenario']}: the chosen point of each controller.\n"

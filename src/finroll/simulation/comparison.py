@@ -62,6 +62,10 @@ class ControllerRun:
         Why the controller could not be built or stopped early.
     notes : dict of str to str
         Why each NaN metric is NaN (:func:`~finroll.simulation.metrics.metric_notes`).
+    options : dict
+        The controller's resolved options (:func:`finroll.provenance.controller_options`:
+        class, options with defaults, designed gains) and ``estimator``; empty when it was
+        not built.
     exception : BaseException or None
         What was raised when there is no result (for the sweep's row), else None.
     """
@@ -73,6 +77,7 @@ class ControllerRun:
     error: str | None = None
     notes: dict[str, str] = field(default_factory=dict)
     exception: BaseException | None = field(default=None, repr=False, compare=False)
+    options: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def outcome(self) -> str:
@@ -85,7 +90,8 @@ class ControllerRun:
         return 0.0 if self.result is None else self.result.event_time
 
     def to_dict(self) -> dict[str, Any]:
-        """Row of ``results.json``: name, outcome, when, metrics, timing, notes, error."""
+        """Row of ``results.json``: name, outcome, when, metrics, timing, notes, error and
+        the resolved options."""
         return {
             "controller": self.name,
             "outcome": self.outcome,
@@ -94,6 +100,7 @@ class ControllerRun:
             "timing": self.timing,
             "notes": self.notes,
             "error": self.error,
+            "options": self.options,
         }
 
 
@@ -148,6 +155,14 @@ class Comparison:
         if self._reference_run is None:
             self._reference_run = _evaluated(REFERENCE, self.reference, self.reference)
         return self._reference_run
+
+    def provenance(self) -> dict[str, Any]:
+        """Where these runs came from (:func:`finroll.provenance.provenance`): version,
+        command, the scenario's seeds and each run's resolved options, passive first."""
+        from finroll.provenance import provenance
+
+        runs = self.all_runs()
+        return provenance(self.scenario, {n: r.options for n, r in runs.items()})
 
     def rows(self, plant: str | None = None) -> list[dict[str, Any]]:
         """One tidy row per run, passive first (:func:`.frames.comparison_rows`)."""
@@ -245,7 +260,7 @@ def _run_one(
         return _not_run(request.label, "not built", error, exc, reference)
     try:
         result = simulate(controller, resolved, progress=progress, memory_limit_gb=memory_limit_gb)
-        return _evaluated(request.label, result, reference)
+        return _evaluated(request.label, result, reference, _options(controller, result))
     except Exception as exc:
         if strict:
             raise
@@ -253,7 +268,16 @@ def _run_one(
         return _not_run(request.label, "no result", error, exc, reference)
 
 
-def _evaluated(label: str, result: SimResult, reference: SimResult) -> ControllerRun:
+def _options(controller: Controller, result: SimResult) -> dict[str, Any]:
+    """The resolved options of a run's controller and the estimator it was given."""
+    from finroll.provenance import controller_options
+
+    return {**controller_options(controller), "estimator": result.estimator}
+
+
+def _evaluated(
+    label: str, result: SimResult, reference: SimResult, options: dict[str, Any] | None = None
+) -> ControllerRun:
     return ControllerRun(
         label,
         result,
@@ -261,6 +285,7 @@ def _evaluated(label: str, result: SimResult, reference: SimResult) -> Controlle
         timing_summary(result),
         result.error,
         metric_notes(result, reference),
+        options=options or {},
     )
 
 
@@ -321,11 +346,13 @@ def run_against_reference(
         passive, resolved, progress=tracker(REFERENCE), memory_limit_gb=memory_limit_gb
     )
     comparison = Comparison(resolved, {}, reference)
+    passive_options = _options(passive, reference)
+    comparison._reference_run = _evaluated(REFERENCE, reference, reference, passive_options)
     for i, request in enumerate(requests):
         if on_start is not None:
             on_start(i)
         if request.is_reference:
-            run = _evaluated(request.label, reference, reference)
+            run = _evaluated(request.label, reference, reference, passive_options)
         else:
             run = _run_one(
                 request,

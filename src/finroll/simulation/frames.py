@@ -146,8 +146,15 @@ def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[di
 
     Columns: ``plant`` (default: the scenario's preset), ``scenario``, ``seed`` (the sea's;
     None for a regular or no sea), ``controller``, ``outcome``, ``event_time_s``, the metrics
-    and timing figures (units in their names), ``error_message`` (why it stopped early).
+    and timing figures (units in their names), ``error_message`` (why it stopped early),
+    then the provenance: ``finroll_version`` and ``options_json`` (the run's resolved
+    options, :func:`finroll.provenance.controller_options`, as JSON text) and ``command``
+    (the ``finroll`` command line; empty from Python).
     """
+    from finroll import __version__
+    from finroll.io import dumps_strict
+    from finroll.provenance import command_line
+
     sc = comparison.scenario
     who = {
         "plant": plant or sc.plant.preset,
@@ -163,6 +170,9 @@ def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[di
             **run.metrics,
             **run.timing,
             "error_message": run.error or "",
+            "finroll_version": __version__,
+            "options_json": dumps_strict(run.options),
+            "command": command_line() or "",
         }
         for name, run in comparison.all_runs().items()
     ]

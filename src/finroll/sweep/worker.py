@@ -99,8 +99,12 @@ def _result_row(run: ControllerRun, reference: SimResult, is_reference: bool) ->
     ``status`` is the run's outcome ("ok", "failed", "capsized", "diverged"); ``notes`` says
     why each NaN metric is NaN (``"metric: reason; ..."``) and, in every row of the task,
     ``"reference: ..."`` when the passive reference stopped early; ``msi_point_m`` is where
-    ``msi_pct`` was evaluated, the deck edge of the truth plant.
+    ``msi_pct`` was evaluated, the deck edge of the truth plant; ``finroll_version`` and
+    ``options_json`` (the controller's resolved options, :mod:`finroll.provenance`) say
+    where the row came from.
     """
+    from finroll import __version__
+    from finroll.io import dumps_strict
     from finroll.simulation.metrics import deck_edge
 
     result = run.result
@@ -112,6 +116,8 @@ def _result_row(run: ControllerRun, reference: SimResult, is_reference: bool) ->
     row["status"] = result.outcome
     row["error_message"] = result.error or ""
     row["notes"] = _notes(run.notes, reference, is_reference)
+    row["finroll_version"] = __version__
+    row["options_json"] = dumps_strict(run.options)  # resolved: defaults, gains, estimator
     return row
 
 
