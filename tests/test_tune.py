@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import itertools
 import json
-import shlex
 import math
+import shlex
 import tomllib
 
 import numpy as np
