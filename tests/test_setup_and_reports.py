@@ -64,7 +64,9 @@ def test_at_sea_announces_runs_and_cost_before_running(tmp_path, capsys):
     assert code == 0
     # 4 sea states x 2 seeds x 1 controller; 2 truth plants x 1 controller
     assert out[0].startswith("finroll at-sea: 10 runs (at-sea 8, robustness 2) of 40 s")
-    assert re.search(r"estimated \d+ s on 1 worker ", out[0])
+    # issue 25: start-up and the report are counted, so a short study is not "0 s"
+    found = re.search(r"estimated (\d+) s on 1 worker, of which (\d+) s start-up", out[0])
+    assert found and int(found[1]) >= int(found[2]) >= 1
     report = (tmp_path / "r" / "report.md").read_text()
     assert "| 2 seeds × 30 s |" in report and "| 2 plants × 30 s |" in report
     assert report.count("Warning: these records are too short") == 2

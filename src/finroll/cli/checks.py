@@ -257,3 +257,24 @@ def figures_option(p: argparse.ArgumentParser) -> None:
         default="png",
         help="format of the report's figures (embedded in report.html, beside report.md)",
     )
+
+
+#: ``--plot`` file suffix -> matplotlib format.
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def plot_format(path: str) -> str:
+    """The figure format of a ``--plot`` file by its suffix (``x.svg`` is SVG, not PNG bytes).
+
+    Raises
+    ------
+    UsageError
+        For another suffix, naming the ones allowed.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in PLOT_FORMATS:
+        raise UsageError(
+            f"--plot {path!r}: the suffix must be one of {', '.join(PLOT_FORMATS)} "
+            "(the figure's format)"
+        )
+    return PLOT_FORMATS[suffix]

@@ -26,6 +26,7 @@ from finroll.cli.checks import (
     figures_option,
     memory_option,
     one_line,
+    plot_format,
     positive_int,
     weights_option,
 )
@@ -107,6 +108,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         check_output_file(args.json, "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
+        plot_format(args.plot)
     comparison = run_comparison(
         sc, [args.controller], progress=step_reporter(), memory_limit_gb=args.max_memory_gb
     )
@@ -134,7 +136,7 @@ def _write_roll_plot(comparison: Any, name: str, path: str) -> None:
 
     fig = plot_series({"passive": comparison.reference, name: comparison.runs[name].result}, "roll")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=plot_format(path), dpi=110)
     atomic_write_bytes(Path(path), buf.getvalue())
 
 
@@ -283,14 +285,20 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run one controller on one scenario")
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")
-    p.add_argument("--controller", required=True, help="registered controller name")
+    p.add_argument(
+        "--controller",
+        required=True,
+        help="registered controller name (finroll controllers), or package.module:Class",
+    )
     p.add_argument(
         "--json",
         metavar="FILE",
         help="also write the metrics and timing as JSON ('-': stdout, which then holds only "
         "the JSON; the summary line goes to stderr)",
     )
-    p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
+    p.add_argument(
+        "--plot", metavar="FILE", help="roll angle against passive; .png, .svg or .pdf by suffix"
+    )
     memory_option(p)
     p.set_defaults(func=cmd_run)
 

@@ -48,6 +48,8 @@ def _record_note(doc: Document, settings: dict[str, Any], records: int, what: st
     wn, zeta, record = settings["roll_wn_rad_s"], settings["roll_zeta"], settings["record_s"]
     se = rms_relative_se(record, wn, zeta, records)
     need = record_needed_s(wn, zeta)
+    if records == 1 and what.endswith("s"):
+        what = what[:-1]  # "1 wave seed", not "1 wave seeds"
     text = (
         f"Every statistic below rests on {records} {what} of {settings['duration_s']:g} s "
         f"each, of which the last {record:g} s (after a {settings['transient_s']:g} s "
@@ -104,8 +106,9 @@ def _at_sea(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
     doc.paragraph(
         "JONSWAP beam seas of WMO codes 4-7 (Bales 1983 mean Hs, most probable Tp), "
         f"paper-consistent plant, 18 kn; mean ± standard deviation over {entries[0]['runs']} "
-        "wave seeds after the transient. Roll reduction is against passive fins on the same "
-        "waves. MSI: roll-induced motion sickness incidence at the deck edge, half the beam "
+        f"wave seed{'s' if entries[0]['runs'] != 1 else ''} after the transient. Roll "
+        "reduction is against passive fins on the same waves. MSI: roll-induced motion "
+        "sickness incidence at the deck edge, half the beam "
         f"({PAPER.beam / 2:.1f} m) off the centreline, 2 h exposure (O'Hanlon and McCauley "
         f"1974). NORDFORSK (1987) merchant ships: RMS roll <= {_LIMIT:g} deg, judged on the mean."
     )

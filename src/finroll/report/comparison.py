@@ -153,8 +153,11 @@ def comparison_document(
     """The comparison as a :class:`Document` (tables, figures as PNG or SVG, errors)."""
     sc = comparison.scenario
     doc = Document(title or f"finroll comparison: {sc.name}", figure_format=figure_format)
+    description = sc.description.rstrip()
+    if description and description[-1] not in ".!?":
+        description += "."  # "..., 30 min." then "Duration 1800 s", not "30 min Duration"
     doc.paragraph(
-        f"{sc.description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
+        f"{description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
         f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
         "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves. "
         f"Estimator: {sc.estimator.estimator_name}; sensors: "

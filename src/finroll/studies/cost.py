@@ -5,8 +5,11 @@ short probe (``probe_s`` simulated seconds of ``ss6``, the sea of the studies) o
 machine, which gives its build time and its wall time per simulated second, truth plant and
 waves included. The campaign's time is then the sum over its runs (and the passive reference
 of each point, unless passive is one of the controllers) of build time plus that cost times
-the run length, divided by the workers. The pool's start and the runs' spread in cost (a
-controller that works harder in a higher sea) are not counted, so the estimate is of the
+the run length, divided by the workers. Start-up and the report are measured too and added
+(:func:`overhead_cost`): the probe itself, a worker's start (a fresh interpreter importing
+the sweep worker), the scenario resolution of each point (wave synthesis) and the report's
+figures; so a study of a few short runs is not estimated at "0 s". The runs' spread in cost
+(a controller that works harder in a higher sea) is not counted, so the estimate is of the
 right order, not a promise.
 """
 
@@ -24,7 +27,7 @@ from finroll.simulation.harness import simulate
 from finroll.sweep import SweepConfig
 from finroll.sweep.plan import count_runs
 
-__all__ = ["CampaignCost", "campaign_cost", "probe_cost", "studies_cost"]
+__all__ = ["CampaignCost", "campaign_cost", "overhead_cost", "probe_cost", "studies_cost"]
 
 
 @dataclass(frozen=True)
@@ -40,13 +43,16 @@ class CampaignCost:
     workers : int
         Processes the estimate divides by.
     estimate_s : float
-        Estimated wall time [s].
+        Estimated wall time [s], start-up and report included.
+    overhead_s : float
+        The part of it that is not runs: probe, worker start, wave synthesis, report [s].
     """
 
     runs: dict[str, int]
     run_length_s: float
     workers: int
     estimate_s: float
+    overhead_s: float = 0.0
 
     def line(self) -> str:
         """``352 runs (at-sea 160, ...) of 1800 s; estimated 1.2 h on 2 workers ...``."""
@@ -55,8 +61,9 @@ class CampaignCost:
         return (
             f"{total} runs ({parts}) of {self.run_length_s:g} s simulated each; estimated "
             f"{_duration(self.estimate_s)} on {self.workers} worker"
-            f"{'s' if self.workers != 1 else ''} (from a short closed-loop probe of each "
-            "controller on this machine)"
+            f"{'s' if self.workers != 1 else ''}, of which {_duration(self.overhead_s)} "
+            "start-up and report (from a short closed-loop probe of each controller on this "
+            "machine)"
         )
 
 
@@ -88,6 +95,40 @@ def probe_cost(controllers: Sequence[str], probe_s: float = 30.0) -> dict[str, t
     return out
 
 
+#: Figures of the studies' report per study (at-sea, robustness, sizing: one each).
+_FIGURES_PER_STUDY = 1
+
+
+def overhead_cost() -> dict[str, float]:
+    """What a study costs besides its runs, measured here [s]: ``worker_start`` (a fresh
+    interpreter importing :mod:`finroll.sweep.worker`), ``resolve`` (one ``ss6`` scenario
+    resolved: its waves synthesised, once per point) and ``figure`` (one report figure)."""
+    import subprocess
+    import sys
+
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", "import finroll.sweep.worker"], check=False, capture_output=True
+    )
+    worker = time.perf_counter() - start
+    start = time.perf_counter()
+    load_scenario("ss6").resolve()
+    resolve = time.perf_counter() - start
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import io
+
+    import matplotlib.pyplot as plt
+
+    start = time.perf_counter()
+    fig, ax = plt.subplots(figsize=(9.0, 4.5))
+    ax.plot(range(1000))
+    fig.savefig(io.BytesIO(), format="png", dpi=110)
+    plt.close(fig)
+    return {"worker_start": worker, "resolve": resolve, "figure": time.perf_counter() - start}
+
+
 def _workers(workers: int | None) -> int:
     if workers is not None:
         return max(workers, 1)
@@ -106,12 +147,21 @@ def campaign_cost(
 ) -> CampaignCost:
     """Count the runs of ``configs`` (study -> campaigns) and estimate their time here."""
     runs = {study: sum(count_runs(c) for c in cfgs) for study, cfgs in configs.items()}
+    begin = time.perf_counter()
     cost = probe_cost(controllers, min(probe_s, duration))
+    probe = time.perf_counter() - begin
+    extra = overhead_cost()
     each = [*controllers, *([] if REFERENCE in controllers else [REFERENCE])]
     per_point = sum(cost[c][0] + cost[c][1] * duration for c in each)
     points = sum(runs.values()) / max(len(controllers), 1)
     n = _workers(workers)
-    return CampaignCost(runs, duration, n, points * per_point / n)
+    overhead = (
+        probe
+        + extra["worker_start"]
+        + points * extra["resolve"] / n
+        + _FIGURES_PER_STUDY * len(configs) * extra["figure"]
+    )
+    return CampaignCost(runs, duration, n, points * per_point / n + overhead, overhead)
 
 
 def studies_cost(

@@ -256,10 +256,11 @@ def plot_feasibility_region(result: FeasibilityRegion, ax: Axes | None = None) -
         ax.figure.colorbar(mesh, ax=ax, label=r"$\log_{10}\gamma$ (cost bound) [-]")
     if 0 < result.fraction < 1 and min(phi.size, p.size) > 1:
         ax.contour(phi, p, result.feasible.astype(float), levels=[0.5], colors="k", linewidths=1.0)
-    handles = [
-        Patch(facecolor="0.75", label="infeasible"),
-        Patch(facecolor=plt.get_cmap("viridis")(0.6), label="feasible"),
-    ]
+    handles = []  # a patch only for what the map shows: no "infeasible" on an all-feasible map
+    if not np.all(result.feasible):
+        handles.append(Patch(facecolor="0.75", label="infeasible"))
+    if np.any(result.feasible):
+        handles.append(Patch(facecolor=plt.get_cmap("viridis")(0.6), label="feasible"))
     ax.legend(handles=handles, loc="upper left", framealpha=0.9, fontsize=8)
     ax.set_xlabel(r"roll angle $\phi$ [deg]")
     ax.set_ylabel(r"roll rate $p$ [deg/s]")
