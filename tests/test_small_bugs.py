@@ -97,3 +97,23 @@ def test_the_feasibility_legend_names_only_what_the_map_shows(feasible, labels):
     ax = plot_feasibility_region(_region(feasible))
     assert [t.get_text() for t in ax.get_legend().get_texts()] == labels
     plt.close(ax.figure)
+
+
+def test_tuned_toml_is_exact_toml_for_any_string():
+    """tomli-w, not JSON's escapes: an emoji was written as a JSON surrogate pair
+    (\\ud83d\\ude00), which TOML does not allow; a dotted or quoted name, a control
+    character and an inline table round-trip."""
+    import tomllib
+
+    from finroll.report.tune import tuned_toml
+
+    tuned = {
+        'my.ctrl "x"': {"weights": "wave 😀 file\x7f.toml", "rho": 0.25, "N": 20},
+        "lqr": {"weights": {"Q": [1.0, 0.1, 0.1], "R": 0.5}, "preview": True},
+    }
+    text = tuned_toml(tuned, "a header\nof two lines")
+    assert text.startswith("# a header\n# of two lines\n")
+    assert tomllib.loads(text)["controllers"] == tuned
+    assert "\\ud83d" not in text
+    with pytest.raises(ValueError, match="lqr.rho = nan is not a finite number"):
+        tuned_toml({"lqr": {"rho": float("nan")}})

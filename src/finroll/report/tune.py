@@ -29,32 +29,47 @@ __all__ = [
 ]
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        if not math.isfinite(value):
-            raise ValueError(f"tuned.toml: {value!r} is not a finite number")
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise ValueError(f"tuned.toml: cannot write {type(value).__name__} {value!r}")
-
-
 def tuned_toml(tuned: dict[str, dict[str, Any]], header: str = "") -> str:
-    """``[controllers.NAME]`` tables of options, read back identical by ``tomllib``."""
-    lines = [f"# {line}" for line in header.splitlines()]
+    """``[controllers.NAME]`` tables of options, written by ``tomli_w`` (exact TOML strings,
+    escapes and numbers) and read back identical by ``tomllib``.
+
+    Raises
+    ------
+    ValueError
+        For a value TOML cannot hold (a non-finite number, None, an object).
+    """
+    import tomli_w
+
     for name, options in tuned.items():
-        lines += ["", f'[controllers."{name}"]']
-        lines += [f"{key} = {_toml_value(v)}" for key, v in options.items()]
-    text = "\n".join(lines).lstrip("\n") + "\n"
+        for key, value in options.items():
+            _check_value(f"{name}.{key}", value)
+    body = tomli_w.dumps({"controllers": tuned})
+    lines = [f"# {line}" for line in header.splitlines()]
+    text = "\n".join(lines) + ("\n\n" if lines else "") + body
     back = tomllib.loads(text).get("controllers", {})
     expected = json.loads(json.dumps(tuned))
     if back != expected:  # a writer bug, never a user's error
         raise AssertionError(f"tuned.toml does not read back: {back} != {expected}")
     return text
+
+
+def _check_value(where: str, value: Any) -> None:
+    """A TOML value: a finite number, a bool, a string, a list or table of them."""
+    if isinstance(value, bool | str):
+        return
+    if isinstance(value, int | float):
+        if not math.isfinite(value):
+            raise ValueError(f"tuned.toml: {where} = {value!r} is not a finite number")
+        return
+    if isinstance(value, list | tuple):
+        for v in value:
+            _check_value(where, v)
+        return
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_value(f"{where}.{k}", v)
+        return
+    raise ValueError(f"tuned.toml: cannot write {where} = {type(value).__name__} {value!r}")
 
 
 def plot_fronts(data: dict[str, Any]) -> Any:
