@@ -115,5 +115,5 @@ def test_tuned_toml_is_exact_toml_for_any_string():
     assert text.startswith("# a header\n# of two lines\n")
     assert tomllib.loads(text)["controllers"] == tuned
     assert "\\ud83d" not in text
-    with pytest.raises(ValueError, match="lqr.rho = nan is not a finite number"):
+    with pytest.raises(ValueError, match=r"lqr\.rho = nan is not a finite number"):
         tuned_toml({"lqr": {"rho": float("nan")}})
