@@ -186,7 +186,10 @@ def test_msi_against_a_hand_computation():
     # the last sample uses a one-sided difference; |its accel| < 0.21 A w^2 y here, so it
     # moves the mean of 960 samples by less than 0.21 / (960 * 0.636) = 3.4e-4
     assert out["accel_mean_abs_m_s2"] == pytest.approx(a_hand, rel=5e-4)
-    assert out["omega_mean_rad_s"] == pytest.approx(W, rel=1e-9)  # one periodogram bin
+    # Welch, 256-sample Hann segments: the tone (4.27 cycles a segment) leaks into the bins
+    # beside it almost symmetrically; measured 6.2e-4 low. Its effect on the MSI: d mu / d w
+    # = 4.64 log10(w) / (w ln 10) = -1.8 s, so 2.6e-4 rad/s moves the MSI by < 0.005 points
+    assert out["omega_mean_rad_s"] == pytest.approx(W, rel=1e-3)
     mu = -0.819 + 2.32 * math.log10(W) ** 2
     z = (math.log10(a_hand / G) - mu) / 0.4
     msi_hand = 100 * 0.5 * (1 + math.erf(z / math.sqrt(2)))
@@ -239,12 +242,18 @@ def test_timing_of_a_run_without_steps():
 
 
 def test_msi_mean_frequency_weights_each_bin_by_its_power():
-    """Three sinusoids on three periodogram bins: w_e = m1 / m0 = sum w A^2 / sum A^2."""
-    n_window = 960  # samples after the transient: 16 periods of 60 samples
+    """Three sinusoids on three bins of the Welch segment: w_e = m1 / m0 = sum w A^2 / sum A^2.
+
+    A tone on bin k of a 256-sample Hann segment puts power 1/4 on bins k - 1 and k + 1,
+    symmetric about it, so the power-weighted mean frequency of the estimate is the tone's
+    (to the leakage of its image at -w, below 1e-4 here)."""
+    from finroll.simulation.spectrum import SEGMENT_SAMPLES
+
+    n_window = 960  # samples after the transient
     t = np.arange(240 + n_window) * TS
-    bins = (1, 16, 40, 96)  # cycles per window: exact periodogram bins, the lowest included
-    amps = np.radians([0.5, 4.0, 2.0, 1.0])
-    omegas = [2 * math.pi * k / (n_window * TS) for k in bins]
+    bins = (8, 20, 48)  # cycles per Welch segment
+    amps = np.radians([4.0, 2.0, 1.0])
+    omegas = [2 * math.pi * k / (SEGMENT_SAMPLES * TS) for k in bins]
     terms = list(enumerate(zip(amps, omegas, strict=True)))
     phi = sum(a * np.sin(w * t + 0.3 * j) for j, (a, w) in terms)
     p = sum(a * w * np.cos(w * t + 0.3 * j) for j, (a, w) in terms)
@@ -252,7 +261,7 @@ def test_msi_mean_frequency_weights_each_bin_by_its_power():
     out = motion_sickness_incidence(make_result(phi, p, transient=60.0), lateral_distance=15.0)
     m0 = float(np.sum(amps**2))
     m1 = float(np.sum(np.array(omegas) * amps**2))
-    assert out["omega_mean_rad_s"] == pytest.approx(m1 / m0, rel=1e-9)
+    assert out["omega_mean_rad_s"] == pytest.approx(m1 / m0, rel=1e-4)
     # not the amplitude-weighted mean, nor the plain mean of the frequencies
     assert abs(m1 / m0 - np.sum(np.array(omegas) * amps) / np.sum(amps)) > 0.02 * m1 / m0
     # the sign of the distance does not matter; too short a window is refused

@@ -26,6 +26,7 @@ from scipy.stats import norm
 from finroll.errors import ParameterError, UnknownNameError
 from finroll.simulation.estimation_metrics import estimation_metrics, estimation_notes
 from finroll.simulation.outcome import stop_clause
+from finroll.simulation.spectrum import mean_frequency
 from finroll.units import G, to_deg
 
 if TYPE_CHECKING:
@@ -314,16 +315,6 @@ def timing_summary(result: SimResult) -> dict[str, float]:
     }
 
 
-def _mean_frequency(phi: np.ndarray, Ts: float) -> float:
-    """Mean frequency ``m1 / m0`` [rad/s] of the periodogram of ``phi`` (mean removed); NaN
-    for a constant ``phi``, which has no spectrum."""
-    x = phi - np.mean(phi)
-    power = np.abs(np.fft.rfft(x)) ** 2
-    omega = 2.0 * np.pi * np.fft.rfftfreq(x.size, Ts)
-    m0 = np.sum(power[1:])
-    return float(np.sum(omega[1:] * power[1:]) / m0) if m0 > 0 else math.nan
-
-
 def motion_sickness_incidence(
     result: SimResult,
     lateral_distance: float,
@@ -338,10 +329,12 @@ def motion_sickness_incidence(
         MSI = 100 Phi((log10(a / g) - mu) / 0.4),   mu = -0.819 + 2.32 (log10 w_e)^2
 
     with Phi the standard normal CDF, ``a`` the mean absolute vertical acceleration [m/s^2] and
-    ``w_e`` [rad/s] the mean frequency ``m1 / m0`` of the roll spectrum (periodogram of phi
-    after the transient). A roll-only model gives the vertical acceleration ``y phi''`` at
-    the point; ``phi''`` is the central difference of the sampled roll rate p (second-order,
-    ``np.gradient``; it underestimates by ``(w Ts)^2 / 6``, 0.7 % at 15 s and Ts = 0.5 s).
+    ``w_e`` [rad/s] the mean frequency ``m1 / m0`` of the roll spectrum after the transient
+    (Welch's averaged periodogram, :func:`finroll.simulation.spectrum.mean_frequency`:
+    steadier than one raw periodogram on a short record). A roll-only model gives the
+    vertical acceleration ``y phi''`` at the point; ``phi''`` is the central difference of
+    the sampled roll rate p (second-order, ``np.gradient``; it underestimates by
+    ``(w Ts)^2 / 6``, 0.7 % at 15 s and Ts = 0.5 s).
     Heave and pitch are not included: this is the roll-induced MSI only.
 
     Exposure: the fit is the percentage of people who vomit within **2 hours** of exposure
@@ -373,7 +366,7 @@ def motion_sickness_incidence(
         raise ValueError("too few samples after the transient for an MSI")
     accel = np.gradient(result.x[:, 1], result.Ts)[ss]
     a = abs(lateral_distance) * float(np.mean(np.abs(accel)))
-    w = _mean_frequency(result.x[ss, 0], result.Ts)
+    w = mean_frequency(result.x[ss, 0], result.Ts)
     mu = -0.819 + 2.32 * math.log10(w) ** 2
     msi = 100.0 * float(norm.cdf((math.log10(a / G) - mu) / 0.4)) if a > 0 else 0.0
     return {
