@@ -21,6 +21,7 @@ __all__ = ["CONTROL_INPUTS", "OUTPUT_NAMES", "LinearModel", "linearize"]
 OUTPUT_NAMES = ("phi", "p", "alpha_m", "alpha_e")
 
 ControlInputs = Literal["fin+moment", "fin", "fin+heel", "fin+wave_slope"]
+ControlOutputs = Literal["all", "state"]
 
 #: ``to_control(inputs=...)`` -> (name of the disturbance input, or None for none; the
 #: LinearModel attribute giving the wave moment [N m] per unit of it, or None for N m itself)
@@ -103,12 +104,17 @@ class LinearModel:
         wn = float(abs(pole))
         return wn, float(-pole.real / wn)
 
-    def to_control(self, inputs: ControlInputs = "fin+moment") -> Any:
+    def to_control(
+        self, inputs: ControlInputs = "fin+moment", outputs: ControlOutputs = "all"
+    ) -> Any:
         """A python-control ``StateSpace`` with named states, inputs and outputs.
 
         States ``phi`` [rad], ``p`` [rad/s], ``alpha_m`` [rad]; outputs the same three and
-        ``alpha_e`` [rad]; ``dt = Ts`` when discrete. The first input is always the fin command
-        ``alpha_c`` [rad]; ``inputs`` chooses the disturbance input beside it:
+        ``alpha_e`` [rad] (``outputs="all"``), or the three states alone
+        (``outputs="state"``: ``C = I``, so a state-feedback gain closes the loop with
+        ``control.feedback(to_control("fin", "state"), K)``); ``dt = Ts`` when discrete. The
+        first input is always the fin command ``alpha_c`` [rad]; ``inputs`` chooses the
+        disturbance input beside it:
 
         ``"fin+moment"`` (default)
             ``tau_d``, the wave roll moment [N m] (columns ``[B E]``). Its gains are tiny:
@@ -128,6 +134,7 @@ class LinearModel:
         Parameters
         ----------
         inputs : {"fin+moment", "fin", "fin+heel", "fin+wave_slope"}
+        outputs : {"all", "state"}
 
         Returns
         -------
@@ -137,21 +144,25 @@ class LinearModel:
 
         if inputs not in CONTROL_INPUTS:
             raise ParameterError("inputs", inputs, f"one of {', '.join(map(repr, CONTROL_INPUTS))}")
+        if outputs not in ("all", "state"):
+            raise ParameterError("outputs", outputs, "'all' or 'state'")
         name, scale_field = CONTROL_INPUTS[inputs]
         B, labels = self.B, list(self.input_names)
         if name is not None:
             B = np.hstack([B, self.E * self._scale(inputs, scale_field)])
             labels.append(name)
-        D = np.hstack([self.D, np.zeros((self.C.shape[0], B.shape[1] - self.D.shape[1]))])
+        rows = len(self.state_names) if outputs == "state" else self.C.shape[0]
+        C = self.C[:rows]
+        D = np.hstack([self.D[:rows], np.zeros((rows, B.shape[1] - self.D.shape[1]))])
         return control.ss(
             self.A,
             B,
-            self.C,
+            C,
             D,
             dt=self.Ts if self.is_discrete else 0,
             states=list(self.state_names),
             inputs=labels,
-            outputs=list(self.output_names),
+            outputs=list(self.output_names[:rows]),
             name=f"finroll-{self.params_name}",
         )
 

@@ -109,7 +109,7 @@ class ShipLinearModel(LinearModel):
         unstable = np.abs(z) > 1.0 if self.is_discrete else z.real > 0.0
         return z[unstable]
 
-    def to_control(self, inputs: str = "commands") -> Any:
+    def to_control(self, inputs: str = "commands", outputs: str = "all") -> Any:
         """A python-control ``StateSpace`` with named states, inputs and outputs.
 
         Parameters
@@ -117,23 +117,30 @@ class ShipLinearModel(LinearModel):
         inputs : {"commands", "commands+waves"}
             The commands alone (``delta_c`` [rad], ``n_c`` [rev/s], ``alpha_c`` [rad] with
             fins), or with the wave inputs ``Y_w`` [N], ``K_w``, ``N_w`` [N m] after them.
+        outputs : {"all", "state"}
+            The model's outputs, or the states alone (``C = I``: a state-feedback gain closes
+            the loop with ``control.feedback``).
         """
         import control
 
         if inputs not in ("commands", "commands+waves"):
             raise ParameterError("inputs", inputs, "'commands' or 'commands+waves'")
+        if outputs not in ("all", "state"):
+            raise ParameterError("outputs", outputs, "'all' or 'state'")
         B, labels = self.B, list(self.input_names)
         if inputs == "commands+waves":
             B, labels = np.hstack([self.B, self.E]), labels + list(self.disturbance_names)
+        C = np.eye(self.A.shape[0]) if outputs == "state" else self.C
+        names = self.state_names if outputs == "state" else self.output_names
         return control.ss(
             self.A,
             B,
-            self.C,
-            np.zeros((self.C.shape[0], B.shape[1])),
+            C,
+            np.zeros((C.shape[0], B.shape[1])),
             dt=self.Ts or 0,
             states=list(self.state_names),
             inputs=labels,
-            outputs=list(self.output_names),
+            outputs=list(names),
             name=f"finroll-{self.params_name}",
         )
 
