@@ -15,7 +15,7 @@ from typing import Any, TextIO
 
 from tqdm import tqdm
 
-__all__ = ["StageBar", "bar", "is_terminal", "step_reporter"]
+__all__ = ["StageBar", "bar", "is_terminal", "notebook_reporter", "step_reporter"]
 
 
 def is_terminal(stream: TextIO | None = None) -> bool:
@@ -79,6 +79,25 @@ def step_reporter(stream: TextIO | None = None) -> Callable[[str, int, int], Non
         b = bars.get(label)
         if b is None:
             b = bars[label] = bar(total, label, unit="step", stream=stream)
+        b.update(done - b.n)
+        if done >= total:
+            b.close()
+
+    return show
+
+
+def notebook_reporter() -> Callable[[str, int, int], None]:
+    """:func:`step_reporter` for notebooks: ``tqdm.auto`` bars (a widget in Jupyter, text in
+    a terminal or a log), drawn wherever the output goes; what ``run_comparison(...,
+    progress=True)`` uses."""
+    from tqdm.auto import tqdm as auto_tqdm
+
+    bars: dict[str, Any] = {}
+
+    def show(label: str, done: int, total: int) -> None:
+        b = bars.get(label)
+        if b is None:
+            b = bars[label] = auto_tqdm(total=total, desc=label, unit="step", leave=True)
         b.update(done - b.n)
         if done >= total:
             b.close()

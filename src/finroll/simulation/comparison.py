@@ -381,7 +381,7 @@ def run_comparison(
     controllers: str | type | Sequence[str | type],
     *,
     options: dict[str, dict[str, Any]] | None = None,
-    progress: Callable[[str, int, int], Any] | None = None,
+    progress: bool | Callable[[str, int, int], Any] | None = None,
     memory_limit_gb: float = DEFAULT_MEMORY_LIMIT_GB,
 ) -> Comparison:
     """Run ``controllers`` on ``scenario`` and compute their metrics.
@@ -397,8 +397,10 @@ def run_comparison(
     options : dict, optional
         Options per controller label, passed to ``make_controller``; the scenario's
         ``[controller] weights`` is added to an optimal controller's that set none.
-    progress : callable, optional
-        ``progress(controller, done_steps, total_steps)``.
+    progress : bool or callable, optional
+        True: a ``tqdm.auto`` bar of simulated steps per run (a widget in Jupyter,
+        :func:`finroll.progress.notebook_reporter`); a callable is called as
+        ``progress(controller, done_steps, total_steps)``; None or False: no progress.
     memory_limit_gb : float [GB]
         Refuse a comparison whose runs would need more memory together
         (:func:`~finroll.simulation.run_size.check_run_size`).
@@ -435,4 +437,8 @@ def run_comparison(
         )
         for name, c in by_label.items()
     ]
-    return run_against_reference(resolved, requests, progress=progress)
+    if progress is True:
+        from finroll.progress import notebook_reporter
+
+        progress = notebook_reporter()
+    return run_against_reference(resolved, requests, progress=progress or None)
