@@ -12,6 +12,7 @@ validation:  # with strict, a page left out of the nav or a broken link fails th
 
 theme:
   name: material
+  font: false  # no web fonts from a remote host: the system's fonts
   features:
     - navigation.sections
     - content.code.copy
@@ -53,14 +54,28 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
   - pymdownx.snippets:
-      base_path: ["."]
+      base_path: [!relative $config_dir]  # the repository root, from any directory
       check_paths: true
+  - pymdownx.arithmatex:
+      generic: true
+
+# Equations: MathJax served from the site (tools/docs_hooks.py copies it), never a CDN.
+extra_javascript:
+  - javascripts/mathjax-config.js
+  - assets/mathjax/MathJax.js
+
+extra_css:
+  - stylesheets/equations.css
+
+hooks:
+  - tools/docs_hooks.py
 
 plugins:
   - search
   - mkdocs-jupyter:
       execute: false
       include_source: true
+      include_requirejs: false  # require.js would come from a CDN
   - mkdocstrings:
       handlers:
         python:
@@ -74,6 +89,7 @@ plugins:
                     finroll.gym, finroll.errors, finroll.validate, finroll.units, finroll.io,
                     finroll.folders, finroll.paper]
             docstring_style: numpy
+            filters: public  # what each module's __all__ exports: no internals, no dunders
             show_submodules: true
             show_source: false
             members_order: source

@@ -12,6 +12,10 @@ that does not exist is a stale reference: it is logged as a warning, so
 A relative target is read as an import from the docstring's module (``.problem`` beside it,
 ``..weights`` one package up). Built-in names (``ValueError``) stay inline code. Options
 (``mkdocs.yml``): ``documented``, the module prefixes that have an API page.
+
+The API pages show the public API only (``filters: public``: what each module's ``__all__``
+exports); this extension also takes special methods (``__call__``, ``__repr__``; not the
+``__init__`` merged into its class) out of it, and links a role only to a public object.
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ class SphinxRoles(griffe.Extension):
 
     def on_package(self, *, pkg: griffe.Module, loader: griffe.GriffeLoader, **_: Any) -> None:
         for obj in _walk(pkg):
+            if obj.is_special and obj.name != "__init__" and not obj.is_module:
+                obj.public = False  # the API pages list the public API: no __call__, __repr__
             if obj.docstring is not None:
                 obj.docstring.value = _ROLE.sub(
                     lambda m, o=obj: self._link(o, loader, m), obj.docstring.value
@@ -85,8 +91,15 @@ def _canonical(loader: griffe.GriffeLoader, path: str) -> str | None:
 
 
 def _rendered(loader: griffe.GriffeLoader, path: str) -> bool:
-    """An attribute gets an entry of its own only with a docstring (or a ``#:`` comment)."""
+    """An object has an entry when it and its parents are public (the API pages show the
+    public API only: what ``__all__`` exports) and, for an attribute, it has a docstring
+    (or a ``#:`` comment)."""
     found = loader.modules_collection.get_member(path)
+    obj: griffe.Object | None = found
+    while obj is not None and not obj.is_module:
+        if not obj.is_public:
+            return False
+        obj = obj.parent
     return not found.is_attribute or found.docstring is not None
 
 

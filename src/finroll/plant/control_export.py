@@ -1,7 +1,7 @@
 """The nonlinear plant as a python-control ``NonlinearIOSystem``.
 
-:func:`to_nonlinear_iosystem` wraps finroll's one CasADi model (:class:`~finroll.plant.model.
-RollModel`: nonlinear GZ, quadratic damping, fin lift with stall, the actuator lag) for
+:func:`to_nonlinear_iosystem` wraps finroll's one CasADi model
+(:class:`~finroll.plant.model.RollModel`: nonlinear GZ, quadratic damping, fin lift with stall, the actuator lag) for
 python-control's simulation and analysis (``control.input_output_response``,
 ``control.linearize``, ``control.interconnect`` with a python-control controller). The
 continuous system's update function is the model's ``f(x, u, d)``; the discrete one (``Ts``

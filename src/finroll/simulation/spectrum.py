@@ -1,7 +1,7 @@
 """The roll spectrum of a run: Welch's averaged periodogram, and its mean frequency.
 
 One estimate serves the report's roll-spectrum figure and the mean frequency of the MSI
-(:func:`finroll.simulation.metrics.motion_sickness_incidence`): :func:`scipy.signal.welch`
+(:func:`finroll.simulation.metrics.motion_sickness_incidence`): ``scipy.signal.welch``
 with Hann windows of :data:`SEGMENT_SAMPLES` samples (the whole record when shorter), half
 overlapping, the mean of each removed. Averaging segments makes the estimate steadier than
 one raw periodogram on the short records of a simulation (a 1800 s record at 0.5 s gives 25
