@@ -60,9 +60,9 @@ def site(tmp_path_factory):
     pytest.importorskip("mkdocs", reason="the docs extra is not installed")
     elsewhere = tmp_path_factory.mktemp("elsewhere")
     out = elsewhere / "site"
+    config = ["-f", str(REPO / "mkdocs.yml"), "-d", str(out)]
     done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q"]
-        + ["-f", str(REPO / "mkdocs.yml"), "-d", str(out)],
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", *config],
         cwd=elsewhere,
         capture_output=True,
         text=True,
@@ -72,7 +72,10 @@ def site(tmp_path_factory):
     return out
 
 
-_REMOTE = r"""<(?:script|link|img|iframe|source|video|audio)\b[^>]*\b(?:src|href)\s*=\s*["'](?:https?:)?//"""
+_REMOTE = (
+    r"<(?:script|link|img|iframe|source|video|audio)\b[^>]*\b(?:src|href)\s*=\s*"
+    r"[\"'](?:https?:)?//"
+)
 
 
 @pytest.mark.slow

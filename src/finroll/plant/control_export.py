@@ -1,15 +1,16 @@
 """The nonlinear plant as a python-control ``NonlinearIOSystem``.
 
 :func:`to_nonlinear_iosystem` wraps finroll's one CasADi model
-(:class:`~finroll.plant.model.RollModel`: nonlinear GZ, quadratic damping, fin lift with stall, the actuator lag) for
-python-control's simulation and analysis (``control.input_output_response``,
-``control.linearize``, ``control.interconnect`` with a python-control controller). The
-continuous system's update function is the model's ``f(x, u, d)``; the discrete one (``Ts``
-given) is the sampled map the controllers predict with (``RollModel.discrete``: RK4 with the
-command held over the sample). Signals, SI: states ``phi`` [rad], ``p`` [rad/s], ``alpha_m``
-[rad]; inputs ``alpha_c`` [rad] and ``tau_d`` [N m] (the wave roll moment); outputs the
-three states and ``alpha_e`` [rad], the effective angle of attack. Its linearisation at the
-upright origin is :func:`finroll.plant.linearize.linearize`'s (a test checks it).
+(:class:`~finroll.plant.model.RollModel`: nonlinear GZ, quadratic damping, fin lift with
+stall, the actuator lag) for python-control's simulation and analysis
+(``control.input_output_response``, ``control.linearize``, ``control.interconnect`` with a
+python-control controller). The continuous system's update function is the model's ``f(x, u,
+d)``; the discrete one (``Ts`` given) is the sampled map the controllers predict with
+(``RollModel.discrete``: RK4 with the command held over the sample). Signals, SI: states
+``phi`` [rad], ``p`` [rad/s], ``alpha_m`` [rad]; inputs ``alpha_c`` [rad] and ``tau_d`` [N
+m] (the wave roll moment); outputs the three states and ``alpha_e`` [rad], the effective
+angle of attack. Its linearisation at the upright origin is
+:func:`finroll.plant.linearize.linearize`'s (a test checks it).
 """
 
 from __future__ import annotations
