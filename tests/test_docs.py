@@ -104,3 +104,21 @@ def test_the_api_pages_list_the_public_api_only(site):
     assert 'id="finroll.plant.sea.Preview.__call__"' not in plant
     # a module constant outside __all__ has no entry of its own
     assert 'id="finroll.simulation.metrics.NO_MOTION_RAD"' not in simulation
+
+
+@pytest.mark.slow
+def test_the_equations_render_offline_in_a_browser(site):
+    """The physics page in headless Chromium: MathJax (from the site) typesets every
+    equation and no request leaves the machine."""
+    from browser_page import chromium_page, remote
+
+    with chromium_page(1400, 900) as (page, seen):
+        page.goto((site / "physics" / "index.html").as_uri())
+        n = page.evaluate("document.querySelectorAll('.arithmatex').length")
+        page.wait_for_function(
+            f"document.querySelectorAll('.arithmatex .MathJax, .arithmatex .MathJax_Display')"
+            f".length >= {n}",
+            timeout=30000,
+        )
+        assert n >= 4 and remote(seen["requests"]) == [] and seen["errors"] == []
+        assert page.evaluate("document.querySelectorAll('.MathJax_Error').length") == 0

@@ -250,12 +250,14 @@ def memory_option(p: argparse.ArgumentParser) -> None:
 
 
 def figures_option(p: argparse.ArgumentParser) -> None:
-    """Add ``--figures png|svg``: the format of the report's figures."""
+    """Add ``--figures png|svg|html``: the format of the report's figures."""
     p.add_argument(
         "--figures",
-        choices=("png", "svg"),
+        choices=("png", "svg", "html"),
         default="png",
-        help="format of the report's figures (embedded in report.html, beside report.md)",
+        help="format of the report's figures (embedded in report.html, beside report.md); "
+        "html: report.html with interactive, zoomable figures, fully offline (needs plotly: "
+        'pip install "finroll[interactive]")',
     )
 
 

@@ -33,6 +33,7 @@ from finroll.cli.checks import (
 from finroll.cli.estimators import add_estimators_command
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
+from finroll.cli.paper import add_consistency_command, add_reproduce_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.progress import step_reporter
@@ -55,20 +56,6 @@ def _write_json(data: Any, target: str | None) -> None:
 def _say(command: str, lines: Sequence[str]) -> None:
     for line in lines:
         print(f"finroll {command}: {one_line(line)}", file=sys.stderr)
-
-
-def cmd_consistency(args: argparse.Namespace) -> int:
-    """Print the paper's contradictions with the numbers finroll computes."""
-    from finroll.paper.consistency import consistency_report, format_report
-
-    if args.json:
-        check_output_file(args.json, "--json")
-    findings = consistency_report()
-    if args.json:
-        _write_json([f.__dict__ for f in findings], args.json)
-    else:
-        print(format_report(findings))
-    return 0
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
@@ -147,6 +134,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     sc, fronts = _prepare(args.scenario, args.controllers, args.estimator), fronts_of(args)
     options = run_options(args.weights, args.controllers)
+    if args.figures == "html":
+        from finroll.report.interactive import require_plotly
+
+        require_plotly()  # a usage error before anything runs
     check_output_dir(args.out)
     comparison = run_comparison(
         sc,
@@ -202,24 +193,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    """Reproduce the paper on three plants and write the explained report."""
-    import time
-
-    from finroll.progress import StageBar
-    from finroll.report.reproduce import write_reproduction
-    from finroll.studies.reproduce import STAGES, reproduce
-
-    check_output_dir(args.out)
-    start = time.perf_counter()
-    with StageBar(STAGES, "reproduce") as stage:
-        rep = reproduce(progress=stage)
-    written = write_reproduction(rep, args.out)
-    took = time.perf_counter() - start
-    print(f"wrote {len(written)} files to {args.out}/ in {took:.0f} s (open report.html)")
-    return 0
-
-
 def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
     from finroll.controllers.registry import REGISTRY, spec
@@ -272,9 +245,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"finroll {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("consistency", help="compute the paper's contradictions")
-    p.add_argument("--json", metavar="FILE", help="write the findings as JSON ('-': stdout)")
-    p.set_defaults(func=cmd_consistency)
+    add_consistency_command(sub, _write_json)
 
     add_linearize_command(sub)
     add_manoeuvre_command(sub)
@@ -302,9 +273,7 @@ def _parser() -> argparse.ArgumentParser:
     memory_option(p)
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("reproduce", help="reproduce the paper, as printed and consistently")
-    p.add_argument("--out", default="reproduce-report", metavar="DIR", help="output folder")
-    p.set_defaults(func=cmd_reproduce)
+    add_reproduce_command(sub)
 
     p = sub.add_parser("bench", help="per-step cost of controllers, interleaved, with targets")
     p.add_argument(

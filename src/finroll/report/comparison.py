@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from finroll.csvtable import csv_text
 from finroll.io import dumps_strict
@@ -298,21 +298,37 @@ def write_comparison_report(
     comparison: Comparison,
     out_dir: str | Path,
     fronts: Sequence[tuple[str, dict]] = (),
-    figure_format: FigureFormat = "png",
+    figure_format: FigureFormat | Literal["html"] = "png",
 ) -> list[Path]:
     """Write the report, its data files and its figures into ``out_dir`` (atomically).
 
     ``fronts``: ``(source, tune JSON)`` pairs (:func:`finroll.report.equal_effort.load_fronts`),
-    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``.
+    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``, or
+    ``"html"``: PNG files and report.md, and a report.html with interactive figures
+    (:mod:`finroll.report.interactive`, needs plotly).
     """
+    from finroll.report.document import Table
     from finroll.report.equal_effort import add_equal_effort_section
     from finroll.report.glossary import add_glossary_section
     from finroll.report.provenance import add_provenance_section
 
-    doc = comparison_document(comparison, figure_format=figure_format)
+    interactive = figure_format == "html"
+    if interactive:
+        from finroll.report.interactive import require_plotly
+
+        require_plotly()  # before any figure is drawn
+    static: FigureFormat = "png" if figure_format == "html" else figure_format
+    doc = comparison_document(comparison, figure_format=static)
     _authority_section(doc, comparison)
+    table_index = None
     for source, data in fronts:
         add_equal_effort_section(doc, data, source)
+        if table_index is None:
+            table_index = max(i for i, b in enumerate(doc.blocks) if isinstance(b, Table))
+    if interactive:
+        from finroll.report.interactive import add_interactive_figures
+
+        add_interactive_figures(doc, comparison, fronts, table_index)
     add_provenance_section(doc, comparison.provenance())
     add_glossary_section(doc)
     doc.attach("metrics.csv", metrics_csv(comparison))

@@ -85,6 +85,7 @@ class Table:
     groups: list[str]
     rows: list[list[str]]
     numeric: list[bool]
+    html_id: str = ""
     kind: ClassVar[str] = "table"
 
     @property
@@ -153,6 +154,8 @@ class Document:
     files: dict[str, bytes] = field(default_factory=dict)
     figure_format: FigureFormat = "png"
     lead: list[str] = field(default_factory=list)
+    interactive: dict[str, str] = field(default_factory=dict)
+    scripts: list[str] = field(default_factory=list)
     _anchors: set[str] = field(default_factory=set, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -228,6 +231,17 @@ class Document:
         self.files[name] = buf.getvalue()
         self.blocks.append(FigureRef(name, caption, _MIME[self.figure_format]))
 
+    def make_interactive(self, figure: str, html: str) -> None:
+        """Show ``html`` (an interactive figure made by finroll, trusted markup) in place of
+        the figure ``figure`` in the HTML page; the Markdown keeps the static figure."""
+        name = PurePath(figure).with_suffix(f".{self.figure_format}").name
+        self.interactive[name] = html
+
+    def add_script(self, code: str) -> None:
+        """Inline a script (finroll's own, or a library's shipped code) in the page's head:
+        the page stays self-contained and loads nothing from another host."""
+        self.scripts.append(code)
+
     def attach(self, name: str, data: bytes | str) -> None:
         """Add a data file written beside the report (CSV, JSON)."""
         self.files[name] = data.encode("utf-8") if isinstance(data, str) else data
@@ -266,13 +280,25 @@ class Document:
         return "\n".join(out)
 
     def to_html(self) -> str:
-        """The document as one self-contained HTML page (figures embedded, text escaped)."""
+        """The document as one self-contained HTML page (figures embedded, text escaped;
+        interactive figures and inlined scripts as given)."""
+        from markupsafe import Markup
+
         images = {
             b.name: base64.b64encode(self.files[b.name]).decode("ascii")
             for b in self.blocks
             if isinstance(b, FigureRef)
         }
-        return _template().render(doc=self, headings=self.headings(), images=images)
+        # trusted: made by finroll's own code, never from user text
+        interactive = {k: Markup(v) for k, v in self.interactive.items()}
+        scripts = [Markup(_script_safe(code)) for code in self.scripts]
+        return _template().render(
+            doc=self,
+            headings=self.headings(),
+            images=images,
+            interactive=interactive,
+            scripts=scripts,
+        )
 
     def write(
         self, out_dir: str | Path, stem: str = "report", keep: Collection[str] = ()
@@ -302,6 +328,11 @@ class Document:
         payload[f"{stem}.md"] = self.to_markdown().encode("utf-8")
         payload[f"{stem}.html"] = self.to_html().encode("utf-8")
         return write_folder(Path(out_dir), payload, keep=keep)
+
+
+def _script_safe(code: str) -> str:
+    """Script text that cannot end its ``<script>`` element early."""
+    return code.replace("</script", "<\\/script").replace("<!--", "<\\!--")
 
 
 @functools.cache
