@@ -38,20 +38,27 @@ _TYPES = {float: "number", int: "integer", bool: "boolean", str: "string"}
 def _field_schema(f: Any) -> dict[str, Any]:
     """The schema of one keyed field: type, range (file units), choices, default, unit."""
     m = f.metadata
-    out: dict[str, Any] = {"type": _TYPES[m["kind"]]}
-    words = [f"unit: {m['unit']}"] if m["unit"] else []
-    if m["choices"] is not None:
+    kind = m.get("kind", object)
+    out: dict[str, Any] = {"type": _TYPES[kind]} if kind in _TYPES else {}
+    words = [f"unit: {m['unit']}"] if m.get("unit") else []
+    if m.get("doc"):
+        words.insert(0, " ".join(str(m["doc"]).split()))
+    if m.get("choices") is not None:
         out["enum"] = list(m["choices"])
-    if m["kind"] in (float, int):
-        lo, hi, (lb, hb) = m["lo"], m["hi"], m["bounds"]
-        if math.isfinite(lo):
-            out["exclusiveMinimum" if lb == "(" else "minimum"] = lo
-        if math.isfinite(hi):
-            out["exclusiveMaximum" if hb == ")" else "maximum"] = hi
-        words.append(f"range {lb}{lo:g}, {hi:g}{hb}")
+    within = m.get("within")
+    if kind in (float, int) and within is not None:
+        if math.isfinite(within.lo):
+            out["exclusiveMinimum" if within.lo_open else "minimum"] = within.lo
+        if math.isfinite(within.hi):
+            out["exclusiveMaximum" if within.hi_open else "maximum"] = within.hi
+        if math.isfinite(within.lo) or math.isfinite(within.hi):
+            words.append(f"range {within.bracket()}")
     if f.default is not dataclasses.MISSING and f.default is not None:
         value = f.default
-        out["default"] = float(FILE_OF[m["unit"]](value)) if m["kind"] is float else value
+        if kind is float:
+            out["default"] = float(FILE_OF.get(m.get("unit", ""), float)(value))
+        elif isinstance(value, bool | int | str):
+            out["default"] = value
     if words:
         out["description"] = "; ".join(words)
     return out

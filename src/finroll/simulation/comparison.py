@@ -24,10 +24,9 @@ from finroll.controllers.registry import make_controller, spec
 from finroll.errors import FinrollError
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import SimResult, simulate
-from finroll.simulation.metrics import compute_metrics, metric_notes, timing_summary
-from finroll.simulation.outcome import FAILED, OK
+from finroll.simulation.outcome import OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
-from finroll.tuned import with_scenario_weights
+from finroll.simulation.runs import ControllerRun, evaluated_run, run_options_of, unfinished_run
 
 if TYPE_CHECKING:
     from finroll.controllers.base import Controller, ControlProblem
@@ -43,65 +42,6 @@ __all__ = [
 ]
 
 REFERENCE = "passive"
-
-
-@dataclass
-class ControllerRun:
-    """One controller's run on the scenario.
-
-    Attributes
-    ----------
-    name : str
-        The run's label: the registry name in a comparison, the config's label in a sweep.
-    result : SimResult or None
-        None when the controller could not be built (or, in a sweep, its run raised).
-    metrics, timing : dict
-        :func:`~finroll.simulation.metrics.compute_metrics` (against the passive run) and
-        :func:`~finroll.simulation.metrics.timing_summary`; NaN-filled when there is no result.
-    error : str or None
-        Why the controller could not be built or stopped early.
-    notes : dict of str to str
-        Why each NaN metric is NaN (:func:`~finroll.simulation.metrics.metric_notes`).
-    options : dict
-        The controller's resolved options (:func:`finroll.provenance.controller_options`:
-        class, options with defaults, designed gains) and ``estimator``; empty when it was
-        not built.
-    exception : BaseException or None
-        What was raised when there is no result (for the sweep's row), else None.
-    """
-
-    name: str
-    result: SimResult | None
-    metrics: dict[str, float] = field(default_factory=dict)
-    timing: dict[str, float] = field(default_factory=dict)
-    error: str | None = None
-    notes: dict[str, str] = field(default_factory=dict)
-    exception: BaseException | None = field(default=None, repr=False, compare=False)
-    options: dict[str, Any] = field(default_factory=dict, compare=False)
-
-    @property
-    def outcome(self) -> str:
-        """How the run ended: its result's outcome, or "failed" when it could not be built."""
-        return FAILED if self.result is None else self.result.outcome
-
-    @property
-    def event_time(self) -> float | None:
-        """When the run stopped early [s] (0 when it could not be built); None if it did not."""
-        return 0.0 if self.result is None else self.result.event_time
-
-    def to_dict(self) -> dict[str, Any]:
-        """Row of ``results.json``: name, outcome, when, metrics, timing, notes, error and
-        the resolved options."""
-        return {
-            "controller": self.name,
-            "outcome": self.outcome,
-            "event_time_s": self.event_time,
-            "metrics": self.metrics,
-            "timing": self.timing,
-            "notes": self.notes,
-            "error": self.error,
-            "options": self.options,
-        }
 
 
 @dataclass
@@ -153,7 +93,7 @@ class Comparison:
     def reference_run(self) -> ControllerRun:
         """The passive reference as a run: its metrics against itself (made once)."""
         if self._reference_run is None:
-            self._reference_run = _evaluated(REFERENCE, self.reference, self.reference)
+            self._reference_run = evaluated_run(REFERENCE, self.reference, self.reference)
         return self._reference_run
 
     def provenance(self) -> dict[str, Any]:
@@ -257,44 +197,15 @@ def _run_one(
         if user_error or not_a_failure:
             raise
         error = f"{type(exc).__name__} in the build: {exc}"
-        return _not_run(request.label, "not built", error, exc, reference)
+        return unfinished_run(request.label, "not built", error, exc, reference)
     try:
         result = simulate(controller, resolved, progress=progress, memory_limit_gb=memory_limit_gb)
-        return _evaluated(request.label, result, reference, _options(controller, result))
+        return evaluated_run(request.label, result, reference, run_options_of(controller, result))
     except Exception as exc:
         if strict:
             raise
         error = f"{type(exc).__name__}: {exc}"
-        return _not_run(request.label, "no result", error, exc, reference)
-
-
-def _options(controller: Controller, result: SimResult) -> dict[str, Any]:
-    """The resolved options of a run's controller and the estimator it was given."""
-    from finroll.provenance import controller_options
-
-    return {**controller_options(controller), "estimator": result.estimator}
-
-
-def _evaluated(
-    label: str, result: SimResult, reference: SimResult, options: dict[str, Any] | None = None
-) -> ControllerRun:
-    return ControllerRun(
-        label,
-        result,
-        compute_metrics(result, reference=reference),
-        timing_summary(result),
-        result.error,
-        metric_notes(result, reference),
-        options=options or {},
-    )
-
-
-def _not_run(
-    label: str, what: str, error: str, exc: BaseException, reference: SimResult
-) -> ControllerRun:
-    metrics = dict.fromkeys(compute_metrics(reference), math.nan)
-    notes = dict.fromkeys(metrics, f"{what}: {error}")
-    return ControllerRun(label, None, metrics, {}, error, notes, exc)
+        return unfinished_run(request.label, "no result", error, exc, reference)
 
 
 def run_against_reference(
@@ -346,13 +257,13 @@ def run_against_reference(
         passive, resolved, progress=tracker(REFERENCE), memory_limit_gb=memory_limit_gb
     )
     comparison = Comparison(resolved, {}, reference)
-    passive_options = _options(passive, reference)
-    comparison._reference_run = _evaluated(REFERENCE, reference, reference, passive_options)
+    passive_options = run_options_of(passive, reference)
+    comparison._reference_run = evaluated_run(REFERENCE, reference, reference, passive_options)
     for i, request in enumerate(requests):
         if on_start is not None:
             on_start(i)
         if request.is_reference:
-            run = _evaluated(request.label, reference, reference, passive_options)
+            run = evaluated_run(request.label, reference, reference, passive_options)
         else:
             run = _run_one(
                 request,
@@ -395,8 +306,9 @@ def run_comparison(
         ``(problem, **options)`` (a class runs under its ``name``, see
         :func:`controller_label`); a controller given twice runs once.
     options : dict, optional
-        Options per controller label, passed to ``make_controller``; the scenario's
-        ``[controller] weights`` is added to an optimal controller's that set none.
+        Options per controller label, passed to ``make_controller``; an optimal controller
+        whose options set no ``weights`` takes the scenario's ``[controller] weights`` from
+        its problem (``problem.default_weights``).
     progress : bool or callable, optional
         True: a ``tqdm.auto`` bar of simulated steps per run (a widget in Jupyter,
         :func:`finroll.progress.notebook_reporter`); a callable is called as
@@ -426,8 +338,7 @@ def run_comparison(
     names = list(by_label)
     runs = len(names) + (REFERENCE not in names or bool(options.get(REFERENCE)))
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
-    weights = resolved.scenario.controller.weights
-    chosen = {n: with_scenario_weights(n, options.get(n, {}), weights) for n in names}
+    chosen = {n: dict(options.get(n, {})) for n in names}
     requests = [
         RunRequest(
             name,
