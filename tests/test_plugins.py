@@ -156,7 +156,15 @@ def test_every_command_finds_the_installed_plugin(site, tmp_path):
     short = paper.replace("duration_s = 200.0", "duration_s = 40.0")
     scenario.write_text(short.replace("transient_s = 60.0", "transient_s = 10.0"))
     run = _finroll(
-        site, "run", "--scenario", str(scenario), "--controller", "rate-damper", cwd=tmp_path
+        site,
+        "run",
+        "--scenario",
+        str(scenario),
+        "--controller",
+        "rate-damper",
+        "--json",
+        "-",
+        cwd=tmp_path,
     )
     assert run.returncode == 0, run.stderr
     assert json.loads(run.stdout)["outcome"] == "ok"

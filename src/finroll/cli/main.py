@@ -193,6 +193,9 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     for name in names:
         spec(name)
     options = run_options(args.weights, names)
+    from finroll.controllers.plugin_options import check_run_options
+
+    check_run_options(options, {n: n for n in names})  # before the report folder is started
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost
 

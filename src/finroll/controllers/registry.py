@@ -218,15 +218,18 @@ def describe(name: str, width: int = 79) -> str:
     if missing:
         lines.append(f"  not usable here: install {', '.join(missing)} to see its options")
         return "\n".join(lines)
-    options = getattr(s.load(), "Options", None)
-    infos = options.describe() if options is not None else []
-    lines.append("options:" if infos else "options: none")
+    from finroll.controllers.plugin_options import constructor_options
+
+    infos, takes_more = constructor_options(s.load())  # Options class, else the signature
+    lines.append("options:" if infos else "options: none" if not takes_more else "options:")
     indent = " " * 6
     for info in infos:
         unit = f"  [{info.unit}]" if info.unit else ""
         lines.append(f"  {info.name} = {info.default}{unit}")
         text = f"{info.doc} Allowed: {info.allowed}." if info.allowed else info.doc
         lines += textwrap.wrap(text, width, initial_indent=indent, subsequent_indent=indent)
+    if takes_more:
+        lines.append("  ... and any other keyword (**options): not checked before a run")
     return "\n".join(lines)
 
 
