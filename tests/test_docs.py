@@ -122,3 +122,16 @@ def test_the_equations_render_offline_in_a_browser(site):
         )
         assert n >= 4 and remote(seen["requests"]) == [] and seen["errors"] == []
         assert page.evaluate("document.querySelectorAll('.MathJax_Error').length") == 0
+        # at 1400 px no equation is wider than the content column (none clipped or scrolled)
+        for name in ("physics", "paper", "seakeeping"):
+            page.goto((site / name / "index.html").as_uri())
+            page.wait_for_function(
+                "document.querySelectorAll('div.arithmatex .MathJax_Display').length == "
+                "document.querySelectorAll('div.arithmatex').length",
+                timeout=30000,
+            )
+            widths = page.evaluate(
+                "Array.from(document.querySelectorAll('div.arithmatex'))"
+                ".map(d => d.scrollWidth - d.clientWidth)"
+            )
+            assert widths and max(widths) <= 1, (name, widths)

@@ -1,6 +1,6 @@
 """The first screen of a report (or any page) as a PNG, in headless Chromium.
 
-    python tools/screenshot.py REPORT.html OUT.png [--width 1400] [--height 900] [--full]
+    python tools/screenshot.py PAGE.html OUT.png [--width 1400] [--height 900] [--full] [--wait-ms]
 
 What a reader sees on opening the page: the window's size is the screen (``--full``: the
 whole page). Playwright drives the system's Chromium (``bash tools/install_browser.sh``),
@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=1400)
     parser.add_argument("--height", type=int, default=900)
     parser.add_argument("--full", action="store_true", help="the whole page, not the screen")
+    parser.add_argument("--wait-ms", type=int, default=1500, help="time to settle (MathJax)")
     args = parser.parse_args(argv)
     browser_path = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser_path is None:
@@ -52,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
             ),
         )
         page.goto(args.page.resolve().as_uri())
-        page.wait_for_timeout(500)
+        page.wait_for_timeout(args.wait_ms)
         page.screenshot(path=str(args.out), full_page=args.full)
         browser.close()
     for url in remote:
