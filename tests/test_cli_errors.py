@@ -302,6 +302,7 @@ def test_compare_exits_1_when_a_controller_fails_and_keeps_the_others(tmp_path, 
     data = _strict((out / "results.json").read_text())
     rows = {c["controller"]: c for c in data["controllers"]}
     assert {n: r["outcome"] for n, r in rows.items()} == {
+        "passive": "ok",
         "pid": "ok",
         "exploding": "failed",
         "exits": "failed",
@@ -316,7 +317,7 @@ def test_compare_exits_1_when_a_controller_fails_and_keeps_the_others(tmp_path, 
 def test_what_a_user_sees_for_a_capsize(tmp_path, capsys):
     path = tmp_path / "capsize.toml"
     path.write_text(CAPSIZE)
-    assert main(["run", "--scenario", str(path), "--controller", "pid"]) == 1
+    assert main(["run", "--scenario", str(path), "--controller", "pid", "--json", "-"]) == 1
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert lines == [
@@ -353,7 +354,7 @@ def test_what_a_user_sees_for_a_capsize(tmp_path, capsys):
 def test_every_json_output_is_standard_json(tmp_path, capsys):
     calm = tmp_path / "calm.toml"
     calm.write_text("duration_s = 10.0\n")
-    assert main(["run", "--scenario", str(calm), "--controller", "pid"]) == 0
+    assert main(["run", "--scenario", str(calm), "--controller", "pid", "--json", "-"]) == 0
     data = _strict(capsys.readouterr().out)
     assert data["metrics"]["roll_reduction_pct"] is None  # NaN on main, written as NaN
     assert data["notes"]["roll_reduction_pct"].startswith("the passive reference has no roll")

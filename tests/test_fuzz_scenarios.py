@@ -116,6 +116,8 @@ def _run_file(content: bytes, test: str) -> int:
             "passive",
             "--max-memory-gb",
             MEMORY,
+            "--json",
+            "-",
         ]
         code, out, err = run_cli(argv, test)
     if code in (0, 1):  # it ran: standard JSON with the outcome on stdout

@@ -98,8 +98,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         _write_json(payload, args.json)
     if args.plot and run.result is not None:
         _write_roll_plot(comparison, args.controller, args.plot)
-    human = sys.stderr if args.json == "-" else sys.stdout  # stdout then carries only JSON
-    print(f"finroll run: {run_line(comparison, args.controller)}", file=human)
+    if run.outcome == "ok":  # a run that stopped early is said once, by the lines below
+        human = sys.stderr if args.json == "-" else sys.stdout  # stdout: only JSON then
+        print(f"finroll run: {run_line(comparison, args.controller)}", file=human)
     _say("run", comparison.problems())
     return 0 if comparison.ok else 1
 
@@ -193,7 +194,7 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     for name in names:
         spec(name)
     options = run_options(args.weights, names)
-    from finroll.controllers.plugin_options import check_run_options
+    from finroll.controllers.registry import check_run_options
 
     check_run_options(options, {n: n for n in names})  # before the report folder is started
     check_output_dir(args.out)

@@ -17,7 +17,7 @@ from typing import Any
 from finroll.controllers.options import OptionInfo
 from finroll.errors import UnknownNameError
 
-__all__ = ["check_option_names", "check_run_options", "constructor_options", "option_names"]
+__all__ = ["check_option_names", "constructor_options", "option_names"]
 
 
 def _parameters(cls: type) -> list[inspect.Parameter] | None:
@@ -83,21 +83,3 @@ def check_option_names(label: str, cls: type, options: Mapping[str, Any]) -> Non
     for key in options:
         if key not in known:
             raise UnknownNameError(f"option of controller {label!r}", key, known)
-
-
-def check_run_options(options: Mapping[str, Mapping[str, Any]], classes: Mapping[str, Any]) -> None:
-    """:func:`check_option_names` for every run with options: ``options`` by run label,
-    ``classes`` the run's registry name, ``module:Class`` or class by label. A controller
-    whose required modules are missing is left to its build (which says so)."""
-    from finroll.controllers.registry import spec
-
-    for label, given in options.items():
-        if not given or label not in classes:
-            continue
-        target = classes[label]
-        if isinstance(target, str):
-            found = spec(target)
-            if found.missing():
-                continue
-            target = found.load()
-        check_option_names(label, target, given)

@@ -18,10 +18,12 @@ import importlib.util
 import inspect
 import textwrap
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from finroll.controllers.base import Controller, ControlProblem
+from finroll.controllers.plugin_options import check_option_names, constructor_options
 from finroll.errors import FinrollError, UnknownNameError
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "REGISTRY",
     "ControllerSpec",
     "available",
+    "check_run_options",
     "describe",
     "load_class",
     "load_plugins",
@@ -218,8 +221,6 @@ def describe(name: str, width: int = 79) -> str:
     if missing:
         lines.append(f"  not usable here: install {', '.join(missing)} to see its options")
         return "\n".join(lines)
-    from finroll.controllers.plugin_options import constructor_options
-
     infos, takes_more = constructor_options(s.load())  # Options class, else the signature
     lines.append("options:" if infos else "options: none" if not takes_more else "options:")
     indent = " " * 6
@@ -231,6 +232,23 @@ def describe(name: str, width: int = 79) -> str:
     if takes_more:
         lines.append("  ... and any other keyword (**options): not checked before a run")
     return "\n".join(lines)
+
+
+def check_run_options(options: Mapping[str, Mapping[str, Any]], classes: Mapping[str, Any]) -> None:
+    """Refuse misspelt options before anything runs
+    (:func:`~finroll.controllers.plugin_options.check_option_names`): ``options`` by run
+    label, ``classes`` each run's registry name, ``module:Class`` or class by label. A
+    controller whose required modules are missing is left to its build (which says so)."""
+    for label, given in options.items():
+        if not given or label not in classes:
+            continue
+        target = classes[label]
+        if isinstance(target, str):
+            found = spec(target)
+            if found.missing():
+                continue
+            target = found.load()
+        check_option_names(label, target, given)
 
 
 _BUILTIN = (

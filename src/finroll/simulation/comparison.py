@@ -339,7 +339,7 @@ def run_comparison(
     runs = len(names) + (REFERENCE not in names or bool(options.get(REFERENCE)))
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
     chosen = {n: dict(options.get(n, {})) for n in names}
-    from finroll.controllers.plugin_options import check_run_options
+    from finroll.controllers.registry import check_run_options
 
     check_run_options(chosen, by_label)  # a misspelt option fails here, before any run
     requests = [
