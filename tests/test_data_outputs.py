@@ -82,6 +82,19 @@ def test_studies_and_sweep_tables_load_into_pandas(tmp_path):
     assert set(df["controller"]) == {"pid"} and len(df) == 4  # ss4..ss7
     summary = unique_columns(tmp_path / "at-sea" / "summary.csv")
     assert set(summary["controller"]) == {"pid"}
+    # issue 25 item 5: the at-sea outputs say where they came from
+    from finroll import __version__
+    from finroll.sweep.store import ResultStore
+
+    studies = json.loads((tmp_path / "studies.json").read_text())
+    assert studies["provenance"]["finroll_version"] == __version__
+    assert studies["provenance"]["seeds"]["per_sea_state"] == 2
+    assert "## Provenance" in (tmp_path / "report.md").read_text()
+    rows = list(ResultStore(tmp_path / "at-sea" / "runs", readonly=True).rows().values())
+    assert rows and all(r["finroll_version"] == __version__ for r in rows)
+    options = json.loads(rows[0]["options_json"])
+    assert options["class"] == "finroll.controllers.baselines.pid:PID"
+    assert {"kp", "ki", "kd"} <= set(options["design"])
 
 
 def test_simresult_csv_dataframe_and_xarray_agree(comparison, tmp_path):
