@@ -146,8 +146,8 @@ def _request(run: Run) -> RunRequest:
         cls = resolve_controller(entry.controller)
         return make_controller(cls, problem, **dict(entry.options))
 
-    plain_passive = entry.controller == REFERENCE and not entry.options
-    return RunRequest(entry.label, build, is_reference=plain_passive)
+    plain_passive = entry.controller == REFERENCE and not entry.options and not entry.estimator
+    return RunRequest(entry.label, build, is_reference=plain_passive, estimator=entry.estimator)
 
 
 def execute_task(
