@@ -37,6 +37,7 @@ FLOORS = {
     "csvtable": 2,
     "progress": 2,
     "fields": 2,
+    "provenance": 2,
     "statistics": 2,
     "plant": 3,
     "controllers": 4,

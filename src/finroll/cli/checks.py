@@ -301,12 +301,14 @@ def memory_option(p: argparse.ArgumentParser) -> None:
 
 
 def figures_option(p: argparse.ArgumentParser) -> None:
-    """Add ``--figures png|svg``: the format of the report's figures."""
+    """Add ``--figures png|svg|html``: the format of the report's figures."""
     p.add_argument(
         "--figures",
-        choices=("png", "svg"),
+        choices=("png", "svg", "html"),
         default="png",
-        help="format of the report's figures (embedded in report.html, beside report.md)",
+        help="format of the report's figures (embedded in report.html, beside report.md); "
+        "html: report.html with interactive, zoomable figures, fully offline (needs plotly: "
+        'pip install "finroll[interactive]")',
     )
 
 
@@ -319,3 +321,24 @@ def workers_option(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="local processes (default: all; 0: in this process)",
     )
+
+
+#: ``--plot`` file suffix -> matplotlib format.
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def plot_format(path: str) -> str:
+    """The figure format of a ``--plot`` file by its suffix (``x.svg`` is SVG, not PNG bytes).
+
+    Raises
+    ------
+    UsageError
+        For another suffix, naming the ones allowed.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in PLOT_FORMATS:
+        raise UsageError(
+            f"--plot {path!r}: the suffix must be one of {', '.join(PLOT_FORMATS)} "
+            "(the figure's format)"
+        )
+    return PLOT_FORMATS[suffix]

@@ -24,6 +24,7 @@ from finroll.cli.checks import (
     figures_option,
     memory_option,
     one_line,
+    plot_format,
     weights_option,
 )
 from finroll.errors import FinrollError
@@ -85,8 +86,11 @@ def _say(command: str, lines: Sequence[str]) -> None:
 
 
 def cmd_run(args: argparse.Namespace, write_json: Callable[[Any, str | None], None]) -> int:
-    """Run one controller entry on one scenario; print or write its metrics as JSON."""
+    """Run one controller entry on one scenario; print one line, its metrics as JSON on
+    request (``--json FILE``; ``--json -``: stdout holds only the JSON, the line goes to
+    stderr)."""
     from finroll.progress import step_reporter
+    from finroll.report.reading import run_line
     from finroll.simulation.comparison import run_comparison
     from finroll.variants import parse_variant
 
@@ -96,9 +100,11 @@ def cmd_run(args: argparse.Namespace, write_json: Callable[[Any, str | None], No
         raise UsageError(str(exc)) from None
     (variant,) = checked_variants([entry], args.set)
     sc = _prepare(args.scenario, [variant], args.estimator, "run")
-    check_output_file(args.json or "-", "--json")
+    if args.json:
+        check_output_file(args.json, "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
+        plot_format(args.plot)
     comparison = run_comparison(
         sc, [variant], progress=step_reporter(), memory_limit_gb=args.max_memory_gb
     )
@@ -106,9 +112,14 @@ def cmd_run(args: argparse.Namespace, write_json: Callable[[Any, str | None], No
     payload = {"scenario": comparison.scenario.name, **run.to_dict()}
     if variant.estimator is not None:
         payload["estimator"] = variant.estimator
-    write_json(payload, args.json or "-")
+    payload["provenance"] = comparison.provenance()
+    if args.json:
+        write_json(payload, args.json)
     if args.plot and run.result is not None:
         _write_roll_plot(comparison, variant.name, args.plot)
+    if run.outcome == "ok":  # a run that stopped early is said once, by the lines below
+        human = sys.stderr if args.json == "-" else sys.stdout  # stdout: only JSON then
+        print(f"finroll run: {run_line(comparison, variant.name)}", file=human)
     _say("run", comparison.problems())
     return 0 if comparison.ok else 1
 
@@ -121,7 +132,7 @@ def _write_roll_plot(comparison: Any, name: str, path: str) -> None:
 
     fig = plot_series({"passive": comparison.reference, name: comparison.runs[name].result}, "roll")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=plot_format(path), dpi=110)
     atomic_write_bytes(Path(path), buf.getvalue())
 
 
@@ -136,6 +147,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     variants = prepare_variants(args)
     sc, fronts = _prepare(args.scenario, variants, args.estimator, "compare"), fronts_of(args)
     options = run_options(args.weights, [v.name for v in variants], allow_code=args.allow_code)
+    if args.figures == "html":
+        from finroll.report.interactive import require_plotly
+
+        require_plotly()  # a usage error before anything runs
     if args.seeds and sc.sea.type != "spectrum":
         raise UsageError(
             f"--seeds: scenario {sc.name!r} has a {sc.sea.type!r} sea, not a spectrum: its "
@@ -154,10 +169,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
         for one in scenarios
     ]
     written = write_comparison_report(comparisons[0], args.out, fronts, args.figures, comparisons)
-    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
+    from finroll.report.reading import compare_line
+
+    print(f"wrote {len(written)} files to {args.out}/ (open {Path(args.out) / 'report.html'})")
     for c in comparisons:
         where = f"seed {c.scenario.sea.seed}: " if len(comparisons) > 1 else ""
         _say("compare", [f"{where}{p}" for p in c.problems()])
+    print(f"finroll compare: {compare_line(comparisons[0])}")
     return 0 if all(c.ok for c in comparisons) else 1
 
 
@@ -169,7 +187,8 @@ def add_run_command(sub: Any, write_json: Callable[[Any, str | None], None]) -> 
         "--controller",
         required=True,
         metavar="ENTRY",
-        help="a controller or a variant [LABEL=]NAME[KEY=VALUE;...;estimator=NAME]",
+        help="a controller (a registered name, or package.module:Class) or a variant "
+        "[LABEL=]NAME[KEY=VALUE;...;estimator=NAME]",
     )
     p.add_argument(
         "--set",
@@ -178,8 +197,15 @@ def add_run_command(sub: Any, write_json: Callable[[Any, str | None], None]) -> 
         metavar="LABEL.OPTION=VALUE",
         help="set one option of the controller (repeatable)",
     )
-    p.add_argument("--json", metavar="FILE", help="metrics and timing as JSON ('-': stdout)")
-    p.add_argument("--plot", metavar="FILE", help="roll angle against passive, PNG")
+    p.add_argument(
+        "--json",
+        metavar="FILE",
+        help="also write the metrics and timing as JSON ('-': stdout, which then holds only "
+        "the JSON; the summary line goes to stderr)",
+    )
+    p.add_argument(
+        "--plot", metavar="FILE", help="roll angle against passive; .png, .svg or .pdf by suffix"
+    )
     memory_option(p)
     p.set_defaults(func=lambda args: cmd_run(args, write_json))
 

@@ -39,6 +39,7 @@ from finroll.cli.compare import (
 from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
+from finroll.cli.paper import add_consistency_command, add_reproduce_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.tuned import run_options
@@ -61,20 +62,6 @@ def _write_json(data: Any, target: str | None) -> None:
 def _say(command: str, lines: Sequence[str]) -> None:
     for line in lines:
         print(f"finroll {command}: {one_line(line)}", file=sys.stderr)
-
-
-def cmd_consistency(args: argparse.Namespace) -> int:
-    """Print the paper's contradictions with the numbers finroll computes."""
-    from finroll.paper.consistency import consistency_report, format_report
-
-    if args.json:
-        check_output_file(args.json, "--json")
-    findings = consistency_report()
-    if args.json:
-        _write_json([f.__dict__ for f in findings], args.json)
-    else:
-        print(format_report(findings))
-    return 0
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
@@ -131,24 +118,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    """Reproduce the paper on three plants and write the explained report."""
-    import time
-
-    from finroll.progress import StageBar
-    from finroll.report.reproduce import write_reproduction
-    from finroll.studies.reproduce import STAGES, reproduce
-
-    check_output_dir(args.out)
-    start = time.perf_counter()
-    with StageBar(STAGES, "reproduce") as stage:
-        rep = reproduce(progress=stage)
-    written = write_reproduction(rep, args.out)
-    took = time.perf_counter() - start
-    print(f"wrote {len(written)} files to {args.out}/ in {took:.0f} s (open report.html)")
-    return 0
-
-
 def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
     from finroll.controllers.registry import REGISTRY
@@ -165,6 +134,10 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
         ]
     names = [v.name for v in variants]
     options = run_options(args.weights, names, allow_code=args.allow_code)
+    from finroll.controllers.registry import check_run_options
+
+    given = {v.name: {**options.get(v.name, {}), **v.options_dict} for v in variants}
+    check_run_options(given, {v.name: v.controller for v in variants})  # before the folder
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost
 
@@ -207,9 +180,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"finroll {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("consistency", help="compute the paper's contradictions")
-    p.add_argument("--json", metavar="FILE", help="write the findings as JSON ('-': stdout)")
-    p.set_defaults(func=cmd_consistency)
+    add_consistency_command(sub, _write_json)
 
     add_linearize_command(sub)
     add_manoeuvre_command(sub)
@@ -220,9 +191,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_run_command(sub, _write_json)
 
-    p = sub.add_parser("reproduce", help="reproduce the paper, as printed and consistently")
-    p.add_argument("--out", default="reproduce-report", metavar="DIR", help="output folder")
-    p.set_defaults(func=cmd_reproduce)
+    add_reproduce_command(sub)
 
     p = sub.add_parser("bench", help="per-step cost of controllers, interleaved, with targets")
     p.add_argument(
@@ -276,6 +245,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a usage error already printed in one line
         return exc.code if isinstance(exc.code, int) else 2
+    from finroll.provenance import set_command
+
+    set_command(list(sys.argv[1:] if argv is None else argv))  # recorded in every output
     try:
         return int(args.func(args) or 0)
     except (FinrollError, FileNotFoundError) as exc:

@@ -83,6 +83,8 @@ def _record_note(doc: Document, settings: dict[str, Any], records: int, what: st
     wn, zeta, record = settings["roll_wn_rad_s"], settings["roll_zeta"], settings["record_s"]
     se = rms_relative_se(record, wn, zeta, records)
     need = record_needed_s(wn, zeta)
+    if records == 1 and what.endswith("s"):
+        what = what[:-1]  # "1 wave seed", not "1 wave seeds"
     text = (
         f"Every statistic below rests on {records} {what} of {settings['duration_s']:g} s "
         f"each, of which the last {record:g} s (after a {settings['transient_s']:g} s "
@@ -139,9 +141,9 @@ def _at_sea(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
     doc.paragraph(
         "JONSWAP beam seas of WMO codes 4-7 (Bales 1983 mean Hs, most probable Tp), "
         f"paper-consistent plant, 18 kn; mean ± standard error over {entries[0]['runs']} "
-        "wave seeds after the transient (std-based roll reduction, RMS-based beside it). "
-        "Roll reduction is against passive fins on the same "
-        "waves. MSI: roll-induced motion sickness incidence at the deck edge, half the beam "
+        f"wave seed{'s' if entries[0]['runs'] != 1 else ''} after the transient (std-based "
+        "roll reduction, RMS-based beside it). Roll reduction is against passive fins on the "
+        "same waves. MSI: roll-induced motion sickness incidence at the deck edge, half the beam "
         f"({PAPER.beam / 2:.1f} m) off the centreline, 2 h exposure (O'Hanlon and McCauley "
         f"1974). NORDFORSK (1987) merchant ships: RMS roll <= {_LIMIT:g} deg, judged on the mean."
     )
@@ -331,14 +333,24 @@ def write_studies_report(
     (:func:`finroll.report.equal_effort.load_fronts`), each adding an equal-effort table.
     ``studies.json`` is standard JSON: a number that is NaN or infinite (no value) is ``null``.
     """
+    from finroll.provenance import provenance
     from finroll.report.equal_effort import add_equal_effort_section
+    from finroll.report.provenance import add_provenance_section
 
     doc = studies_document(tables)
     ran = {e["controller"] for e in tables.get("at-sea", [])}
     for source, data in fronts:
         add_equal_effort_section(doc, data, source, ran)
+    settings = tables.get("settings", {})
+    record = provenance(
+        seeds={"per_sea_state": settings.get("seeds"), "sizing": settings.get("sizing_seeds")},
+        runs="the resolved options of every run are in its row (options_json) of the "
+        "studies' run stores",
+    )
+    tables = {"provenance": record, **tables}
+    add_provenance_section(doc, record)
     for name, entries in tables.items():
-        if entries and isinstance(entries, list):
+        if entries and isinstance(entries, list) and name != "provenance":
             doc.attach(f"{name}.csv", csv_text(entries))
     doc.attach("studies.json", dumps_strict(tables, indent=2) + "\n")
     return doc.write(out_dir, keep=campaign_folders(Path(out_dir)))

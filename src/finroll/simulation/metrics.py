@@ -28,6 +28,7 @@ from scipy.stats import norm
 from finroll.errors import ParameterError, UnknownNameError
 from finroll.simulation.estimation_metrics import estimation_metrics, estimation_notes
 from finroll.simulation.outcome import stop_clause
+from finroll.simulation.spectrum import mean_frequency
 from finroll.units import G, to_deg
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ _FAILED = ("infeasible", "failed")
 #: the rounding of a ship at rest (exactly 0 in a calm sea from rest; 2e-16 rad per rad).
 NO_MOTION_RAD = 1e-9
 #: The keys :func:`compute_metrics` keeps for a run that stopped early.
-_KEPT = ("error", "n_steps", "duration_s")
+_KEPT = ("stopped_early", "n_steps", "duration_s")
 _REDUCTIONS = ("roll_reduction_pct", "rms_roll_reduction_pct", "max_roll_reduction_pct")
 #: Exposure time of the MSI of :func:`compute_metrics` [h] (the only one the fit is for).
 MSI_EXPOSURE_H = 2.0
@@ -159,14 +160,16 @@ def compute_metrics(
         |alpha_m| at alpha_sat), ``time_at_rate_limit_pct`` (steps whose peak rate reaches the
         slew limit), ``max_alpha_e_deg``, ``max_alpha_e_over_stall``, ``stall_fraction``
         (share of samples with |alpha_e| > alpha_stall, in [0, 1]); ``failed_steps`` (status
-        infeasible or failed), ``error`` (1.0 if the run stopped early), ``n_steps``,
+        infeasible or failed), ``stopped_early`` (1.0 if the run stopped early: failed, capsized
+        or diverged; named so, not ``error``, which read as a tracking error), ``n_steps``,
         ``duration_s`` (simulated); ``msi_pct``, the roll-induced motion sickness incidence
         [%] after the transient at the deck edge of the truth plant (:func:`deck_edge`, 2 h
-        exposure, :func:`motion_sickness_incidence`). Every one but ``error``, ``n_steps`` and
-        ``duration_s`` is NaN for a run whose ``outcome`` is not "ok"; the reductions are NaN
-        without a reference, against one that is not "ok", and against one whose std (or max)
-        |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with fewer than 3 samples
-        after the transient or without the truth plant (``result.truth``); the estimation
+        exposure, :func:`motion_sickness_incidence`). Every one but ``stopped_early``,
+        ``n_steps`` and ``duration_s`` is NaN for a run whose ``outcome`` is not "ok"; the
+        reductions are NaN without a reference, against one that is not "ok", and against one
+        whose std (or max) |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with
+        fewer than 3 samples after the transient or without the truth plant
+        (``result.truth``); the estimation
         errors ``estimation_rms_roll_deg``, ``estimation_rms_rate_deg_s`` and
         ``disturbance_estimation_rms_pct`` (:mod:`.estimation_metrics`).
         :func:`metric_notes` gives the reasons.
@@ -207,7 +210,7 @@ def compute_metrics(
         max_alpha_e_over_stall=_max_abs(result.alpha_e) / lim.alpha_stall,
         stall_fraction=float(np.mean(np.abs(result.alpha_e) > lim.alpha_stall)),
         failed_steps=float(np.isin(result.status, _FAILED).sum()),
-        error=float(result.error is not None),
+        stopped_early=float(result.error is not None),
         n_steps=float(result.n_steps),
         duration_s=float(result.t[-1] - result.t[0]),
     )
@@ -317,16 +320,6 @@ def timing_summary(result: SimResult) -> dict[str, float]:
     }
 
 
-def _mean_frequency(phi: np.ndarray, Ts: float) -> float:
-    """Mean frequency ``m1 / m0`` [rad/s] of the periodogram of ``phi`` (mean removed); NaN
-    for a constant ``phi``, which has no spectrum."""
-    x = phi - np.mean(phi)
-    power = np.abs(np.fft.rfft(x)) ** 2
-    omega = 2.0 * np.pi * np.fft.rfftfreq(x.size, Ts)
-    m0 = np.sum(power[1:])
-    return float(np.sum(omega[1:] * power[1:]) / m0) if m0 > 0 else math.nan
-
-
 def motion_sickness_incidence(
     result: SimResult,
     lateral_distance: float,
@@ -341,10 +334,12 @@ def motion_sickness_incidence(
         MSI = 100 Phi((log10(a / g) - mu) / 0.4),   mu = -0.819 + 2.32 (log10 w_e)^2
 
     with Phi the standard normal CDF, ``a`` the mean absolute vertical acceleration [m/s^2] and
-    ``w_e`` [rad/s] the mean frequency ``m1 / m0`` of the roll spectrum (periodogram of phi
-    after the transient). A roll-only model gives the vertical acceleration ``y phi''`` at
-    the point; ``phi''`` is the central difference of the sampled roll rate p (second-order,
-    ``np.gradient``; it underestimates by ``(w Ts)^2 / 6``, 0.7 % at 15 s and Ts = 0.5 s).
+    ``w_e`` [rad/s] the mean frequency ``m1 / m0`` of the roll spectrum after the transient
+    (Welch's averaged periodogram, :func:`finroll.simulation.spectrum.mean_frequency`:
+    steadier than one raw periodogram on a short record). A roll-only model gives the
+    vertical acceleration ``y phi''`` at the point; ``phi''`` is the central difference of
+    the sampled roll rate p (second-order, ``np.gradient``; it underestimates by
+    ``(w Ts)^2 / 6``, 0.7 % at 15 s and Ts = 0.5 s).
     Heave and pitch are not included: this is the roll-induced MSI only.
 
     Exposure: the fit is the percentage of people who vomit within **2 hours** of exposure
@@ -376,7 +371,7 @@ def motion_sickness_incidence(
         raise ValueError("too few samples after the transient for an MSI")
     accel = np.gradient(result.x[:, 1], result.Ts)[ss]
     a = abs(lateral_distance) * float(np.mean(np.abs(accel)))
-    w = _mean_frequency(result.x[ss, 0], result.Ts)
+    w = mean_frequency(result.x[ss, 0], result.Ts)
     mu = -0.819 + 2.32 * math.log10(w) ** 2
     msi = 100.0 * float(norm.cdf((math.log10(a / G) - mu) / 0.4)) if a > 0 else 0.0
     return {
