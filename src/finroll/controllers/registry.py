@@ -263,8 +263,8 @@ _BUILTIN = (
     ControllerSpec(
         "mpc-qp",
         "finroll.controllers.mpc.linear:LinearMPC",
-        "linear MPC on the discrete linearisation, one QP per step (OSQP)",
-        ("osqp",),
+        "linear MPC on the discrete linearisation, one condensed QP per step (DAQP; or OSQP)",
+        ("daqp", "osqp"),
     ),
     ControllerSpec(
         "nmpc-ipopt",

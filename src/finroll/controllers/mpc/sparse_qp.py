@@ -52,6 +52,8 @@ class SparseQP:
         Number of variables and rows.
     y_shift : ndarray of int
         Gather index shifting the row multipliers by one stage.
+    r_dyn, r_box, r_rate, r_am, r_su, r_sl, r_s0 : ndarray of int
+        The rows of each kind, in the order above.
     """
 
     def __init__(
@@ -73,6 +75,7 @@ class SparseQP:
         )
         self.m = nxs + 6 * N
         self.r_dyn, self.r_rate, self.r_su, self.r_sl = r_dyn, r_rate, r_su, r_sl
+        self.r_box, self.r_am, self.r_s0 = r_box, r_am, r_s0
 
         def ix(k: int, j: int) -> int:
             return 3 * k + j
