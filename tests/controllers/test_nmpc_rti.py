@@ -297,37 +297,43 @@ def test_deterministic_after_reset_through_continuations() -> None:
     assert np.array_equal(first.iterations, second.iterations)
 
 
-_COMPILER = next((c for c in jit_module.JIT_COMPILERS if shutil.which(c)), None)
+_COMPILER = jit_module.find_compiler()
+
+
+def _count_compiles(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
+    """Record every compiler call of the JIT (the ``--version`` probe excepted)."""
+    calls: list[list[str]] = []
+    real_run = jit_module.subprocess.run
+
+    def spy(args, **kwargs):  # type: ignore[no-untyped-def]
+        if "--version" not in args:
+            calls.append(list(args))
+        return real_run(args, **kwargs)
+
+    monkeypatch.setattr(jit_module.subprocess, "run", spy)
+    return calls
 
 
 @pytest.mark.skipif(_COMPILER is None, reason="no C compiler on PATH")
-def test_jit_gives_the_same_closed_loop_and_cleans_up(
+def test_jit_is_the_default_compiles_once_per_problem_and_keeps_the_closed_loop(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(jit_module.tempfile, "gettempdir", lambda: str(tmp_path))
-    made: list[tuple[str, int, list[str]]] = []  # each JIT folder, its mode, what CasADi put in it
-    real_function = jit_module.ca.Function
-
-    def spy(*args: object) -> object:
-        fn = real_function(*args)
-        if len(args) == 4:  # the JIT call: name, inputs, outputs, options
-            folder = args[3]["jit_options"]["directory"].rstrip(os.sep)
-            made.append((folder, os.stat(folder).st_mode & 0o777, os.listdir(folder)))
-        return fn
-
-    monkeypatch.setattr(jit_module.ca, "Function", spy)
+    monkeypatch.setenv("FINROLL_CACHE_DIR", str(tmp_path))
+    calls = _count_compiles(monkeypatch)
     sc = load_scenario("paper").replace(duration=40.0, transient=0.0)
     problem = sc.control_problem()
-    jit = RealTimeIterationMPC(problem, jit=True, weights="paper")
-    assert jit.jit_compiler is not None
-    # built in a private folder of its own (mkdtemp: fresh name, mode 0700) inside the
-    # temporary directory, never under a guessable name in the shared directory itself
-    [(folder, mode, files)] = made
-    assert Path(folder).parent == tmp_path and mode == 0o700
-    assert any(f.endswith(".so") or f.endswith(".dll") or f.endswith(".dylib") for f in files)
-    assert not any(tmp_path.iterdir())  # the folder is gone once the library is loaded
+    jit = RealTimeIterationMPC(problem, weights="paper")  # compiled by default
+    assert jit.jit_compiler is not None and len(calls) == 1
+    [folder] = (tmp_path / "casadi").iterdir()
+    assert folder.stat().st_mode & 0o777 == 0o700  # private: a library is loaded from here
+    assert [p.suffix for p in folder.iterdir()] in ([".so"], [".dylib"], [".dll"])  # no temp
+    again = RealTimeIterationMPC(problem, weights="bryson", N=10)  # same model: cached
+    assert again.jit_compiler is not None and len(calls) == 1
+    other = ControlProblem(preset("paper-consistent"), Ts=problem.Ts)
+    RealTimeIterationMPC(other, weights="paper")  # another ship: compiled anew
+    assert len(calls) == 2 and len(list((tmp_path / "casadi").iterdir())) == 2
     compiled = simulate(jit, sc)
-    interpreted = simulate(RealTimeIterationMPC(problem, weights="paper"), sc)
+    interpreted = simulate(RealTimeIterationMPC(problem, jit=False, weights="paper"), sc)
     assert np.allclose(compiled.u, interpreted.u, rtol=0.0, atol=1e-12)  # measured: equal
 
 
@@ -335,10 +341,10 @@ def test_jit_without_a_compiler_warns_and_interprets(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(jit_module.shutil, "which", lambda name: None)
     problem = ControlProblem(preset("paper-printed"))
     with pytest.warns(RuntimeWarning, match="no C compiler"):
-        rti = RealTimeIterationMPC(problem, jit=True, weights="paper")
+        rti = RealTimeIterationMPC(problem, weights="paper")
     assert rti.jit_compiler is None
     x = np.array([from_deg(12.0), 0.0, 0.0])
-    plain = RealTimeIterationMPC(problem, weights="paper")
+    plain = RealTimeIterationMPC(problem, jit=False, weights="paper")
     rti.reset(x)
     plain.reset(x)
     assert rti.step(x, 0.0).u == plain.step(x, 0.0).u
@@ -348,16 +354,36 @@ def test_jit_without_a_compiler_warns_and_interprets(monkeypatch: pytest.MonkeyP
 def test_jit_falls_back_when_compiling_fails(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    monkeypatch.setenv("FINROLL_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(jit_module, "JIT_COMPILERS", ("false",))  # exits with an error
-    monkeypatch.setattr(jit_module.tempfile, "gettempdir", lambda: str(tmp_path))
     problem = ControlProblem(preset("paper-printed"))
     with pytest.warns(RuntimeWarning, match="failed"):
-        rti = RealTimeIterationMPC(problem, jit=True, weights="paper")
+        rti = RealTimeIterationMPC(problem, weights="paper")
     assert rti.jit_compiler is None
-    assert not any(tmp_path.iterdir())
+    [folder] = (tmp_path / "casadi").iterdir()
+    assert not any(folder.iterdir())  # no library, no temporary left behind
     x = np.array([from_deg(12.0), 0.0, 0.0])
     rti.reset(x)
     assert rti.step(x, 0.0).status is Status.OK
+
+
+@pytest.mark.skipif(_COMPILER is None or not hasattr(os, "getuid"), reason="POSIX, compiler")
+def test_jit_refuses_a_cache_folder_others_can_write(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("FINROLL_CACHE_DIR", str(tmp_path))
+    x = ca.SX.sym("x")
+    stage = ca.Function("probe_fn", [x], [x + 1.0])
+    monkeypatch.setattr(jit_module, "_source", lambda fn: "int x;")
+    key_folder = tmp_path / "casadi"
+    key_folder.mkdir()
+    assert _COMPILER is not None
+    planted = jit_module.cache_key("int x;", _COMPILER)
+    (key_folder / planted).mkdir(mode=0o777)
+    os.chmod(key_folder / planted, 0o777)  # a folder anyone can write into
+    with pytest.warns(RuntimeWarning, match="not private"):
+        fn, compiler = jit_module.jit_compile(stage)
+    assert compiler is None and fn is stage
 
 
 @pytest.mark.parametrize("warm_start", [True, False])

@@ -24,8 +24,10 @@ ADMM iterations and the polish (a reduced KKT factorisation): the block-diagonal
 would store 440 explicit zeros (dense identity blocks), which OSQP would carry through every
 factorisation, so :class:`.sparse_qp.SparseQP` drops them (the same matrix: the closed loops
 agree to rounding, 1e-16 rad on ``paper``). The tolerances and the scaling are RTI's own (see
-:class:`RTIOptions`). Opt-in: ``jit=True`` compiles the stage function to machine code
-(:mod:`.jit`).
+:class:`RTIOptions`). By default (``jit=True``, issue 24) the stage function is compiled to
+machine code once per problem and cached (:mod:`.jit`): the linearisation, half of the step
+in the virtual machine, takes a fifth to a sixth of that time compiled; where no C compiler is
+found the virtual machine evaluates it, with a warning.
 """
 
 from __future__ import annotations
@@ -97,9 +99,10 @@ class RTIOptions(OSQPOptions):
         4, "OSQP's Ruiz scaling passes, redone at every matrix update.", within=NON_NEGATIVE
     )
     jit: bool = opt.flag(
-        False,
-        "Compile the stage linearisation with a C compiler; without one, warn and use "
-        "CasADi's virtual machine (same numbers).",
+        True,
+        "Compile the stage linearisation with a C compiler, once per problem (cached in the "
+        "user cache folder); without one, a warning and CasADi's virtual machine (same "
+        "numbers, slower).",
     )
 
 
@@ -203,7 +206,7 @@ class RealTimeIterationMPC(ControllerBase):
         stage = stage_linearization(problem)
         self.jit_compiler: str | None = None
         if o.jit:
-            stage, self.jit_compiler = jit_compile(stage)
+            stage, self.jit_compiler = jit_compile(stage, purpose=self.name)
         self._stages = stage.map(mpc.N)
         self.qp = qp = SparseQP(mpc)
         self._solver = osqp.OSQP()
