@@ -31,6 +31,7 @@ from finroll.cli.checks import (
     weights_option,
 )
 from finroll.cli.estimators import add_estimators_command
+from finroll.cli.export import add_export_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.progress import step_reporter
@@ -343,6 +344,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_sweep_command(sub)
     add_tune_command(sub)
+    add_export_command(sub)
 
     p = sub.add_parser("compare", help="compare controllers on one scenario, write a report")
     p.add_argument("--scenario", required=True, help="shipped scenario name or TOML file")

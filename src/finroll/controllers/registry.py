@@ -39,6 +39,8 @@ __all__ = [
 
 #: The entry-point group in which installed packages declare their controllers.
 ENTRY_POINT_GROUP = "finroll.controllers"
+#: ``exported:DIR`` names the C library that ``finroll export`` wrote into DIR.
+_EXPORTED = "exported:"
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,8 @@ def spec(name: str) -> ControllerSpec:
     FinrollError
         A ``module:Class`` that does not name an importable controller class.
     """
+    if name.startswith(_EXPORTED):  # exported:DIR, a folder written by finroll export
+        return ControllerSpec(name, "finroll.controllers.exported:ExportedController", "")
     if ":" in name:
         load_class(name)  # a bad entry point fails now, in one line
         return ControllerSpec(name, name, "")
@@ -182,8 +186,9 @@ def make_controller(
     Parameters
     ----------
     name_or_class : str or type
-        A registered name (see ``finroll controllers``), a ``"package.module:Class"``, or a
-        class taking ``(problem, **options)``.
+        A registered name (see ``finroll controllers``), a ``"package.module:Class"``, an
+        ``"exported:DIR"`` (a folder written and built by ``finroll export``), or a class
+        taking ``(problem, **options)``.
     problem : ControlProblem
         What the controller may know.
     **options
@@ -197,6 +202,8 @@ def make_controller(
                 f"controller {s.name!r} needs {', '.join(missing)}; install them to use it"
             )
         cls = s.load()
+        if name_or_class.startswith(_EXPORTED):
+            return cls(problem, folder=name_or_class[len(_EXPORTED) :], **options)
     else:
         cls = name_or_class
     return cls(problem, **options)
