@@ -390,3 +390,44 @@ def test_jit_refuses_a_cache_folder_others_can_write(
 def test_conformance(warm_start: bool) -> None:
     problem = ControlProblem(preset("paper-consistent"))
     check_controller(RealTimeIterationMPC(problem, warm_start=warm_start, weights="paper"), problem)
+
+
+# solver = "daqp": the condensed QP -----------------------------------------------------------
+@pytest.mark.slow
+def test_condensed_daqp_closed_loop_is_the_exact_rti() -> None:
+    """The condensed QP solved by DAQP gives the real-time iteration of the exact QP: the
+    closed loop of the sparse QP solved by OSQP to 1e-10 (an independent solver on the
+    other form; measured 3.9e-11 rad of roll on paper), where the default OSQP solve at
+    1e-4 with polishing is 1.1e-7 rad from it."""
+    sc = load_scenario("paper")
+    problem = sc.control_problem()
+    dense = simulate(RealTimeIterationMPC(problem, solver="daqp"), sc)
+    tight = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100_000}
+    exact = simulate(RealTimeIterationMPC(problem, **tight), sc)
+    default = simulate(RealTimeIterationMPC(problem), sc)
+    assert dense.n_steps == exact.n_steps == sc.n_steps
+    assert np.abs(dense.x[:, 0] - exact.x[:, 0]).max() <= 1e-9
+    assert np.abs(dense.x[:, 0] - default.x[:, 0]).max() <= 1e-6
+
+
+def test_condensed_rti_first_move_equals_the_sparse_qps() -> None:
+    """One sample from a state with the stall rows binding: the condensed QP's first move is
+    the sparse RTI QP's, solved by OSQP to 1e-10 (same linearisation: the same reset)."""
+    problem = ControlProblem(preset("paper-printed").replace(alpha_stall=0.25))
+    x0 = np.array([0.27, -0.045, -0.054])
+    tight = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100_000}
+    dense = RealTimeIterationMPC(problem, solver="daqp", weights="paper")
+    sparse = RealTimeIterationMPC(problem, weights="paper", **tight)
+    for c in (dense, sparse):
+        c.reset(x0)
+    a, b = dense.step(x0, 0.0), sparse.step(x0, 0.0)
+    assert a.status is Status.OK and b.status is Status.OK
+    assert a.u == pytest.approx(b.u, abs=1e-8)
+    assert a.info["alpha_e_pred_max"] == pytest.approx(b.info["alpha_e_pred_max"], abs=1e-7)
+
+
+@pytest.mark.parametrize("warm_start", [True, False])
+def test_condensed_conformance(warm_start: bool) -> None:
+    problem = ControlProblem(preset("paper-consistent"))
+    c = RealTimeIterationMPC(problem, warm_start=warm_start, weights="paper", solver="daqp")
+    check_controller(c, problem)

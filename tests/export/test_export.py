@@ -97,3 +97,30 @@ def test_export_usage_errors_exit_2(tmp_path: Path, capsys: pytest.CaptureFixtur
         from finroll.export.writer import export_controller
 
         export_controller("mpc-qp", "paper", out, {"solver": "osqp"})
+
+
+@pytest.fixture(scope="module")
+def exported_rti(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from finroll.export.build import build_export
+    from finroll.export.writer import export_controller
+
+    _sources_or_skip()
+    out = tmp_path_factory.mktemp("export") / "nmpc-rti"
+    export_controller("nmpc-rti", "paper", out)
+    build_export(out)
+    return out
+
+
+def test_exported_rti_closed_loop_equals_the_python_one(exported_rti: Path) -> None:
+    """nmpc-rti is exported with solver = daqp: its Python twin runs the same compiled
+    condensing function and the same DAQP, so the closed loops agree to rounding."""
+    from finroll.export.build import run_driver
+
+    sc = load_scenario("paper")
+    problem = sc.control_problem()
+    python = simulate(make_controller("nmpc-rti", problem, weights="paper", solver="daqp"), sc)
+    c = simulate(make_controller(f"exported:{exported_rti}", problem), sc)
+    assert python.n_steps == c.n_steps == sc.n_steps
+    assert np.abs(python.x - c.x).max() <= 1e-8  # [rad, rad/s]
+    timing = run_driver(exported_rti, repeats=1)
+    assert timing.max_abs_du <= 1e-10 and timing.fallbacks == 0  # measured 2.2e-16 rad

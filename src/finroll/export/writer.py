@@ -136,7 +136,9 @@ def export_controller(
         ctrl, values = _mpc_qp(problem, options)
         extra: dict[str, bytes] = {}
     else:
-        raise FinrollError("finroll export: nmpc-rti is not exported yet")
+        from finroll.export.rti import rti_export
+
+        ctrl, values, extra = rti_export(problem, options)
     mpc = ctrl.mpc
     preview = mpc.preview is not None
     if mpc.wave_source is not None:
@@ -176,6 +178,7 @@ def export_controller(
         **values,
     }
     consts = "".join(f"#define {k} ({c_double(v)})\n" for k, v in values["consts"].items())
+    consts += "".join(f"#define {k} {v}\n" for k, v in values.get("ints", {}).items())
     data_h = (
         "/* finroll_data.h: the fixed data of the exported controller (generated). */\n"
         "#ifndef FINROLL_DATA_H\n#define FINROLL_DATA_H\n"

@@ -86,15 +86,25 @@ class DAQPSolver:
         """Forget the active set."""
         self._fresh = True
 
-    def solve(self, f: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> DenseSolve:
-        """Solve with a new linear cost and new row bounds."""
+    def solve(
+        self,
+        f: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        *,
+        H: np.ndarray | None = None,
+        C: np.ndarray | None = None,
+    ) -> DenseSolve:
+        """Solve with a new linear cost and new row bounds (and, given, a new Hessian and
+        rows: DAQP refactorises, keeping its active set)."""
         nv = self._nv
         self._upper[nv:] = hi
         self._lower[nv:] = lo
+        new = {"f": f, "bupper": self._upper, "blower": self._lower, "H": H, "A": C}
         if self._fresh or not self.warm_start:
-            self.model.update(f=f, bupper=self._upper, blower=self._lower, sense=self._cold)
+            self.model.update(**new, sense=self._cold)
         else:
-            self.model.update(f=f, bupper=self._upper, blower=self._lower)
+            self.model.update(**new)
         v, fval, flag, info = self.model.solve()
         status = DAQP_STATUS.get(int(flag), Status.FAILED)
         if not math.isfinite(float(v[0])):

@@ -14,20 +14,14 @@ Variables are absolute (not deviations), so the QP has the layout of ``mpc-qp``'
 xb_k - B_k ub_k`` and the stall rows ``alpha_e(xb) + G (x - xb)`` within the limit plus slack.
 All ``N`` stage linearisations come from one call of a CasADi function ``.map(N)``.
 
-Where the time of a step goes, and why the defaults are what they are (the paper's case, 2-core
-machine, before these choices: 0.60 ms per step): the linearisation is 20 stages of an 8-substep
-RK4 map and its Jacobian, evaluated by CasADi's virtual machine at about 1.7 ns per
-instruction, so its cost is its instruction count. Reverse mode (3 adjoint sweeps, one per
-state, instead of 4 tangents) needs a third fewer instructions than the forward mode
-``ca.jacobian`` picks. OSQP's share is the numeric refactorisation after ``update(Ax=)``, the
-ADMM iterations and the polish (a reduced KKT factorisation): the block-diagonal Hessian
-would store 440 explicit zeros (dense identity blocks), which OSQP would carry through every
-factorisation, so :class:`.sparse_qp.SparseQP` drops them (the same matrix: the closed loops
-agree to rounding, 1e-16 rad on ``paper``). The tolerances and the scaling are RTI's own (see
-:class:`RTIOptions`). By default (``jit=True``, issue 24) the stage function is compiled to
-machine code once per problem and cached (:mod:`.jit`): the linearisation, half of the step
-in the virtual machine, takes a fifth to a sixth of that time compiled; where no C compiler is
-found the virtual machine evaluates it, with a warning.
+Where the time of a step goes (the paper's case, 2-core machine): the linearisation is 20
+stages of the exact-lag map and its Jacobian (reverse mode: 3 adjoint sweeps, a third fewer
+instructions than forward mode), compiled by default (``jit``, issue 24; in CasADi's virtual
+machine, at 1.7 ns per instruction, it was half of the step); OSQP's share is the numeric
+refactorisation after ``update(Ax=)``, the ADMM iterations and the polish; the block-diagonal
+Hessian's explicit zeros are dropped (:class:`.sparse_qp.SparseQP`). The tolerances and the
+scaling are RTI's own (see :class:`RTIOptions`). ``solver = "daqp"`` solves each sample's QP
+condensed instead (:mod:`.rti_condensed`: the form ``finroll export`` writes as C).
 """
 
 from __future__ import annotations
@@ -35,7 +29,6 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import casadi as ca
 import numpy as np
 import osqp
 
@@ -44,6 +37,17 @@ from finroll.controllers.base import ControllerBase, ControlProblem, StepResult
 from finroll.controllers.mpc.jit import JIT_COMPILERS, jit_compile
 from finroll.controllers.mpc.osqp import OSQPOptions, osqp_settings, osqp_status
 from finroll.controllers.mpc.problem import MPCProblem, Plan
+from finroll.controllers.mpc.qp_scaling import bryson_scaling
+from finroll.controllers.mpc.rti_condensed import CondensedRTI, condensed_rti_function
+from finroll.controllers.mpc.rti_stage import (
+    _N_OUT,
+    _ROW_A,
+    _ROW_B,
+    _ROW_G,
+    _ROW_H,
+    prediction_map,
+    stage_linearization,
+)
 from finroll.controllers.mpc.sparse_qp import SparseQP
 from finroll.controllers.options import options_class
 from finroll.validate import NON_NEGATIVE, POSITIVE
@@ -98,6 +102,12 @@ class RTIOptions(OSQPOptions):
     scaling: int = opt.integer(
         4, "OSQP's Ruiz scaling passes, redone at every matrix update.", within=NON_NEGATIVE
     )
+    solver: str = opt.choice(
+        "osqp",
+        "QP solver: osqp (the sparse QP) or daqp (the QP condensed to the inputs, exact; the "
+        "form finroll export writes as C).",
+        ("osqp", "daqp"),
+    )
     jit: bool = opt.flag(
         True,
         "Compile the stage linearisation with a C compiler, once per problem (cached in the "
@@ -108,55 +118,6 @@ class RTIOptions(OSQPOptions):
 
 #: Tolerance a solve continues to when its polish fails (with looser ``eps_abs``/``eps_rel``).
 REFINE_EPS = 1e-6
-
-# rows of the stage function's output (a column of 19 per stage)
-_N_OUT = 19
-_ROW_A, _ROW_B, _ROW_H, _ROW_G = 3, 12, 15, 16
-
-
-def prediction_map(problem: ControlProblem) -> ca.Function:
-    """RTI's prediction map ``F(x, u, d)``: the exact-lag map of ``nmpc-ipopt``.
-
-    With it the stage function has 2.3e3 instead of 4.9e3 instructions (1.5x faster
-    linearisation); first moves within 2e-6 rad of the 8-substep RK4 map's on ``paper``.
-    """
-    return problem.model.discrete_exact_lag(problem.Ts)
-
-
-def stage_linearization(problem: ControlProblem) -> ca.Function:
-    """One stage's linearisation as a ``ca.Function``.
-
-    Parameters
-    ----------
-    problem : ControlProblem
-        Gives the prediction map ``F`` (:func:`prediction_map`) and the effective angle
-        ``alpha_e``.
-
-    Returns
-    -------
-    casadi.Function
-        Input: ``[x_k (3), u_k, d_k, x_{k+1} (3)]`` (the linearisation point; ``d_k`` the wave
-        moment [N m]). Output, a dense column of 19: ``c_k = F - A_k x_k - B_k u_k`` (3),
-        ``A_k`` column-major (9), ``B_k`` (3), ``h = G x_{k+1} - alpha_e(x_{k+1})`` [rad] (1)
-        and ``G = d alpha_e / d x`` at ``x_{k+1}`` (3).
-
-    Notes
-    -----
-    ``[A_k B_k]`` comes from one reverse-mode Jacobian of ``F`` (3 outputs, 4 inputs: 3
-    adjoint sweeps). On the paper's model the stage takes 2.3e3 instructions against 3.4e3
-    with the forward mode ``ca.jacobian`` chooses by default; the values agree to rounding.
-    """
-    v = ca.SX.sym("v", 8)
-    x, u, d, xn = v[0:3], v[3], v[4], v[5:8]
-    Fx = prediction_map(problem)(x, u, d)
-    # one reverse-mode pass for [A B]: fewer instructions than forward mode or two Jacobians
-    J = ca.jacobian(Fx, v[0:4], {"allow_forward": False})
-    A, B = J[:, 0:3], J[:, 3]
-    alpha_e = problem.model.effective_angle(xn[1], xn[2])
-    G = ca.jacobian(alpha_e, xn)
-    out = ca.vertcat(Fx - A @ x - B @ u, ca.vec(A), B, G @ xn - alpha_e, G.T)
-    # dense: structural zeros (e.g. dalpha_m+/dphi) would drop out of the nonzero buffer
-    return ca.Function("rti_stage", [v], [ca.densify(out)])
 
 
 class RealTimeIterationMPC(ControllerBase):
@@ -205,6 +166,13 @@ class RealTimeIterationMPC(ControllerBase):
         self._F = prediction_map(problem)
         stage = stage_linearization(problem)
         self.jit_compiler: str | None = None
+        self._dense: CondensedRTI | None = None
+        if o.solver == "daqp":
+            sc = bryson_scaling(SparseQP(mpc), problem.params.natural_frequency)
+            fn = condensed_rti_function(stage, mpc, sc)
+            fn, self.jit_compiler = jit_compile(fn, purpose=self.name) if o.jit else (fn, None)
+            self._dense, self._plan = CondensedRTI(mpc, fn, sc.c), Plan()
+            return
         if o.jit:
             stage, self.jit_compiler = jit_compile(stage, purpose=self.name)
         self._stages = stage.map(mpc.N)
@@ -293,6 +261,9 @@ class RealTimeIterationMPC(ControllerBase):
         super().reset(x0, t0)
         self._plan.clear()
         self._z = self._initial_guess(np.asarray(x0, dtype=float).reshape(3))
+        if self._dense is not None:
+            self._dense.z = self._z
+            return self._dense.reset()
         self._y = np.zeros(self.qp.m)
         self._solver.update_settings(rho=self._rho0)  # undo the adapted step size
 
@@ -358,6 +329,10 @@ class RealTimeIterationMPC(ControllerBase):
         return (out[_ROW_G:] * X.T).sum(axis=0) - out[_ROW_H]
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:
+        if self._dense is not None:
+            if self._dense.z is None:  # stepped without reset
+                self._dense.z = self._initial_guess(x)
+            return self._dense.step(x, t, self.u_prev, self._plan)
         mpc, qp = self.mpc, self.qp
         if self._z is None:  # stepped without reset
             self._z, self._y = self._initial_guess(x), np.zeros(qp.m)
