@@ -518,3 +518,23 @@ def test_cli_runs_resumes_and_writes_the_summary(tmp_path, capsys):
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sweep_main([str(cfg), "--out", str(out), "--no-progress"]) == 0
     assert "12 already stored, 0 run now" in capsys.readouterr().out
+
+
+def test_longest_first_orders_the_work_by_measured_cost() -> None:
+    """Issue 24: with one run per work unit, the slow controllers' runs start first (stable
+    among equals), a controller without a measured cost counts as the slowest."""
+    from finroll.sweep.plan import group_tasks, longest_first
+
+    raw = {
+        "campaign": {"base": "ss5", "duration_s": 60.0, "transient_s": 20.0},
+        "axes": {"seeds": [1, 2], "controllers": ["pid", "lqr", "mpc-qp"]},
+    }
+    tasks = group_tasks(plan_runs(sweep_config_from_dict(raw)), 1)
+    order = longest_first(tasks, {"pid": 1e-4, "lqr": 2e-4, "mpc-qp": 5e-4})
+    names = [t.runs[0].entry.controller for t in order]
+    assert names == ["mpc-qp", "mpc-qp", "lqr", "lqr", "pid", "pid"]
+    seeds = [dict(t.runs[0].labels)["seed"] for t in order]
+    assert seeds == [1, 2, 1, 2, 1, 2]  # stable: plan order among equal costs
+    assert sorted(t.keys for t in order) == sorted(t.keys for t in tasks)
+    unmeasured = longest_first(tasks, {"pid": 1e-4})
+    assert [t.runs[0].entry.controller for t in unmeasured][-2:] == ["pid", "pid"]

@@ -238,3 +238,20 @@ def test_closed_loop_within_half_a_percent_of_the_previous_formulation(scenario,
     run = run_comparison(scenario, [name], options=paper).runs[name]
     before = RMS_BEFORE_MAP_CHANGE[(scenario, name)]
     assert run.metrics["rms_roll_ss_deg"] == pytest.approx(before, rel=5e-3)
+
+
+def test_nlp_solver_is_built_once_per_problem() -> None:
+    """Issue 24: the IPOPT solver (expanded NLP, Gauss-Newton Hessian) is built once per
+    problem in a process and shared by the controllers on it; other weights build anew."""
+    from finroll.controllers.mpc import nmpc
+
+    problem = ControlProblem(preset("paper-consistent"))
+    a = NonlinearMPC(problem, weights="paper")
+    b = NonlinearMPC(problem, weights="paper")
+    c = NonlinearMPC(problem, weights="bryson")
+    assert a._solver is b._solver and a._solver is not c._solver
+    assert len(nmpc._SOLVERS) <= nmpc._SOLVERS_KEPT
+    x = np.array([0.2, 0.0, 0.0])
+    a.reset(x)
+    b.reset(x)
+    assert a.step(x, 0.0).u == b.step(x, 0.0).u

@@ -197,3 +197,32 @@ def test_lean_step_is_the_scheduled_law(built: tuple[ControlProblem, ScheduledRo
             lam = np.clip((a[i + 1] - 1.0) / (a[i + 1] - a[i]), 0.0, 1.0)
             F = lam * ctrl.F[i] + (1 - lam) * ctrl.F[i + 1]
         assert ctrl.step(x, 0.0).u == pytest.approx(float(np.clip(F @ x, -sat, sat)), abs=1e-15)
+
+
+def test_offline_sequence_is_solved_once_per_plant(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 24: a sweep worker builds rmpc-offline once per run on the same plant; the
+    nested sequence is solved once (same tables), another plant solves its own."""
+    from finroll.controllers.lmi import offline
+    from finroll.controllers.lmi.solver import Theorem1
+
+    monkeypatch.setattr(offline, "_SEQUENCES", type(offline._SEQUENCES)())
+    solves: list[int] = []
+    real = Theorem1.solve
+
+    def counted(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        solves.append(1)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Theorem1, "solve", counted)
+    schedule = np.geomspace(from_deg(10.0), from_deg(1.0), 3)
+    problem = ControlProblem(preset("paper-consistent"))
+    first = ScheduledRobustMPC(problem, schedule=schedule, weights="paper")
+    n = len(solves)
+    assert n == 3
+    again = ScheduledRobustMPC(problem, schedule=schedule, weights="paper")
+    assert len(solves) == n and again.table == first.table
+    again.F[0, 0] = 99.0  # a controller's tables are its own
+    assert ScheduledRobustMPC(problem, schedule=schedule, weights="paper").F[0, 0] != 99.0
+    other = ControlProblem(preset("paper-printed"))
+    ScheduledRobustMPC(other, schedule=schedule, weights="paper")
+    assert len(solves) == 2 * n

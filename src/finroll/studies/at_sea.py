@@ -196,9 +196,13 @@ def run_studies(
     progress: bool = True,
     estimator: str | None = None,
     options: Mapping[str, Mapping[str, Any]] | None = None,
+    run_cost: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) the studies into ``out/<study>`` and return their aggregated tables.
 
+    ``run_cost`` (controller -> measured time per simulated second, as ``finroll at-sea``
+    probes it) makes every run its own work unit, started longest first, so that the slow
+    controllers' runs spread over the workers and none is left last alone.
     ``estimator`` names the estimator of every run (None: the scenarios' own, ``ideal``).
     ``options`` gives controller name -> options for every study (``--weights``,
     :func:`finroll.tuned.run_options`). ``tables["settings"]`` holds the run length, transient and
@@ -217,6 +221,8 @@ def run_studies(
     study_folders = ["at-sea", "robustness", *(f"sizing-x{k:g}" for k in scales)]
     check_folder(out, keep=[*study_folders, *campaign_folders(out)])  # before hours of runs
     kw: dict[str, Any] = {"workers": workers, "scheduler": scheduler, "progress": progress}
+    if run_cost:
+        kw.update(run_cost=run_cost, task_runs=1)
     configs = study_configs(
         controllers,
         todo,

@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from finroll.controllers.registry import make_controller
 from finroll.scenario import load_scenario
@@ -41,12 +41,16 @@ class CampaignCost:
         Processes the estimate divides by.
     estimate_s : float
         Estimated wall time [s].
+    per_s : dict of str to float
+        Each controller's (and passive's) measured wall time per simulated second [s/s]:
+        the order the runs start in (longest first).
     """
 
     runs: dict[str, int]
     run_length_s: float
     workers: int
     estimate_s: float
+    per_s: dict[str, float] = field(default_factory=dict)
 
     def line(self) -> str:
         """``352 runs (at-sea 160, ...) of 1800 s; estimated 1.2 h on 2 workers ...``."""
@@ -111,7 +115,8 @@ def campaign_cost(
     per_point = sum(cost[c][0] + cost[c][1] * duration for c in each)
     points = sum(runs.values()) / max(len(controllers), 1)
     n = _workers(workers)
-    return CampaignCost(runs, duration, n, points * per_point / n)
+    per_s = {name: rate for name, (_, rate) in cost.items()}
+    return CampaignCost(runs, duration, n, points * per_point / n, per_s)
 
 
 def studies_cost(

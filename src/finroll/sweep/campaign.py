@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +32,15 @@ from finroll.sweep.backends import (
     check_scheduler_address,
 )
 from finroll.sweep.config import SweepConfig, load_sweep_config
-from finroll.sweep.plan import Run, Task, axis_sizes, count_runs, group_tasks, plan_runs
+from finroll.sweep.plan import (
+    Run,
+    Task,
+    axis_sizes,
+    count_runs,
+    group_tasks,
+    longest_first,
+    plan_runs,
+)
 from finroll.sweep.progress import Progress
 from finroll.sweep.store import ResultStore, default_format, write_table
 from finroll.sweep.summary import SUMMARY_FILES, write_summary
@@ -199,6 +207,7 @@ def run_campaign(
     run_timeout: float | None = None,
     max_runs: int = MAX_RUNS,
     task_runs: int | None = None,
+    run_cost: Mapping[str, float] | None = None,
 ) -> CampaignReport:
     """Run every run of ``config`` that ``out`` does not hold yet.
 
@@ -237,6 +246,9 @@ def run_campaign(
     task_runs : int, optional
         At most this many runs per work unit (:func:`~finroll.sweep.plan.group_tasks`);
         default: every controller of a scenario point in one.
+    run_cost : mapping, optional
+        Controller name -> time per simulated second [s/s]: the work units start longest
+        first (:func:`~finroll.sweep.plan.longest_first`); default: plan order.
 
     Returns
     -------
@@ -284,7 +296,10 @@ def run_campaign(
         )
         try:
             if be is not None:
-                _execute(be, group_tasks(todo, task_runs), store, bar, on_row)
+                tasks = group_tasks(todo, task_runs)
+                if run_cost:
+                    tasks = longest_first(tasks, run_cost)
+                _execute(be, tasks, store, bar, on_row)
         finally:
             bar.close()
             if isinstance(be, DaskBackend):

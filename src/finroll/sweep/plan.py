@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import product
 from typing import Any
@@ -34,6 +34,7 @@ __all__ = [
     "axis_sizes",
     "count_runs",
     "group_tasks",
+    "longest_first",
     "plan_runs",
     "truth_samples",
 ]
@@ -233,3 +234,21 @@ def group_tasks(runs: Sequence[Run], task_runs: int | None = None) -> list[Task]
         for p, rs in groups.items()
         for i in range(0, len(rs), size)
     ]
+
+
+def longest_first(tasks: Sequence[Task], run_cost: Mapping[str, float]) -> list[Task]:
+    """The tasks ordered by their expected time, longest first (stable among equals).
+
+    With work handed out in this order (list scheduling), the last tasks to start are the
+    shortest, so the workers finish close together instead of one waiting on the slowest
+    controller's last run. ``run_cost`` maps a controller name to its time per simulated
+    second [s/s] (e.g. :func:`finroll.studies.cost.probe_cost`); a name it lacks counts as
+    its largest value.
+    """
+    worst = max(run_cost.values(), default=1.0)
+
+    def cost(task: Task) -> float:
+        per_s = sum(run_cost.get(r.entry.controller, worst) for r in task.runs)
+        return per_s * task.scenario.duration
+
+    return sorted(tasks, key=cost, reverse=True)

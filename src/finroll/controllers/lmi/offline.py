@@ -27,11 +27,15 @@ with ``F = F_{i+1}`` (<= 0: the condition holds with the remainder bound).
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import time
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
 
+from finroll.cache import content_key
 from finroll.controllers import options as opt
 from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
 from finroll.controllers.lmi.common import LMIOptions, lmi_data, lqr_gain
@@ -107,6 +111,55 @@ def interpolation_condition(data: LMIData, P: np.ndarray, F: np.ndarray) -> floa
     return float(np.max(np.linalg.eigvalsh(0.5 * (M + M.T))) / mu)
 
 
+#: Offline sequences kept per process (a sweep worker builds the controller once per run, on
+#: the same nominal plant: the sequence is solved once per plant and options).
+_SEQUENCES: OrderedDict[str, tuple[Any, ...]] = OrderedDict()
+_SEQUENCES_KEPT = 16
+
+
+def _offline_sequence(data: LMIData, points: np.ndarray, kw: dict[str, Any]) -> tuple[Any, ...]:
+    """The nested Theorem-1 solutions along ``points`` (kept, Q, F, gamma, xi, margin,
+    skipped), solved once per ``data``, points and solver settings in this process."""
+    parts: list[str | bytes] = [repr(kw), points.tobytes()]
+    for f in dataclasses.fields(data):
+        v = getattr(data, f.name)
+        parts.append(np.asarray(v, dtype=float).tobytes() if v is not None else b"none")
+    key = content_key(parts)
+    if key in _SEQUENCES:
+        _SEQUENCES.move_to_end(key)
+        return copy.deepcopy(_SEQUENCES[key])
+    first, nested = Theorem1(data, **kw), Theorem1(data, nested=True, **kw)
+    kept: list[np.ndarray] = []
+    Qs: list[np.ndarray] = []
+    Fs: list[np.ndarray] = []
+    gammas: list[float | None] = []
+    xis: list[float | None] = []
+    margins: list[float] = []
+    skipped: list[dict[str, Any]] = []
+    for x in points:
+        Q_prev = Qs[-1] if Qs else None
+        sol = first.solve(x) if Q_prev is None else nested.solve(x, Q_outer=Q_prev)
+        margin, grade = -np.inf, "unusable"
+        if sol.has_solution and sol.Q is not None:
+            assert sol.Y is not None and sol.gamma is not None and sol.xi is not None
+            check = check_theorem1(data, x, sol.Q, sol.Y, sol.gamma, sol.xi, Q_prev)
+            margin, grade = check.worst, check.grade()
+        if grade == "unusable":
+            skipped.append({"x": x.tolist(), "status": sol.cvxpy_status})
+            continue
+        assert sol.Q is not None and sol.F is not None  # graded: Theorem 1 was solved
+        kept.append(x)
+        Qs.append(sol.Q)
+        Fs.append(sol.F.ravel())
+        gammas.append(sol.gamma)
+        xis.append(sol.xi)
+        margins.append(margin)
+    _SEQUENCES[key] = (kept, Qs, Fs, gammas, xis, margins, skipped)
+    while len(_SEQUENCES) > _SEQUENCES_KEPT:
+        _SEQUENCES.popitem(last=False)
+    return copy.deepcopy(_SEQUENCES[key])
+
+
 class ScheduledRobustMPC(ControllerBase):
     """Wan & Kothare's scheduled robust MPC: nested ellipsoids and gains computed offline.
 
@@ -150,28 +203,7 @@ class ScheduledRobustMPC(ControllerBase):
         points = _schedule_points(o.schedule)
         kw: dict[str, Any]  # mixed values for Theorem1's keywords
         kw = {"solver": o.solver, "solver_options": o.solver_options, "backend": o.backend}
-        first, nested = Theorem1(self.data, **kw), Theorem1(self.data, nested=True, **kw)
-        Qs: list[np.ndarray]
-        kept, Qs, Fs, gammas, margins, xis = [], [], [], [], [], []
-        self.skipped: list[dict[str, Any]] = []
-        for x in points:
-            Q_prev = Qs[-1] if Qs else None
-            sol = first.solve(x) if Q_prev is None else nested.solve(x, Q_outer=Q_prev)
-            margin, grade = -np.inf, "unusable"
-            if sol.has_solution and sol.Q is not None:
-                assert sol.Y is not None and sol.gamma is not None and sol.xi is not None
-                check = check_theorem1(self.data, x, sol.Q, sol.Y, sol.gamma, sol.xi, Q_prev)
-                margin, grade = check.worst, check.grade()
-            if grade == "unusable":
-                self.skipped.append({"x": x.tolist(), "status": sol.cvxpy_status})
-                continue
-            assert sol.Q is not None and sol.F is not None  # graded: Theorem 1 was solved
-            kept.append(x)
-            Qs.append(sol.Q)
-            Fs.append(sol.F.ravel())
-            gammas.append(sol.gamma)
-            xis.append(sol.xi)
-            margins.append(margin)
+        kept, Qs, Fs, gammas, xis, margins, self.skipped = _offline_sequence(self.data, points, kw)
         self.points = np.array(kept).reshape(-1, 3)
         self.Q = np.array(Qs).reshape(-1, 3, 3)
         self.P = np.array([np.linalg.inv(Q) for Q in Qs]).reshape(-1, 3, 3)

@@ -20,11 +20,13 @@ the instructions, and :data:`_LEAN_OPTIONS` drop work this problem does not need
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from finroll.cache import content_key
 from finroll.controllers import options as opt
 from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
 from finroll.controllers.mpc.problem import MPCOptions, MPCProblem, Plan
@@ -147,6 +149,26 @@ def ipopt_status(return_status: str, violation: float, u0: float) -> Status:
     return Status.FAILED
 
 
+#: NLP solvers kept per process, by :func:`_solver_key` (oldest dropped first).
+_SOLVERS: dict[str, ca.Function] = {}
+_SOLVERS_KEPT = 8
+
+
+def _solver_key(
+    problem: ControlProblem, mpc: MPCProblem, o: NonlinearMPCOptions, exact: bool
+) -> str:
+    """What an NLP solver depends on: the ship and sample time (the model), the horizon, the
+    weights, the slack, the limits and IPOPT's options."""
+    parts: list[str | bytes] = [
+        repr(dataclasses.astuple(problem.params)),
+        repr((problem.Ts, mpc.N, mpc.R, mpc.slack_weight, mpc.slack_quadratic, exact)),
+        repr((o.tol, o.max_iter, mpc.warm_start)),
+        mpc.Q.tobytes(),
+        mpc.P.tobytes(),
+    ]
+    return content_key(parts)
+
+
 class NonlinearMPC(ControllerBase):
     """Nonlinear MPC by multiple shooting, solved by IPOPT (registry name ``nmpc-ipopt``).
 
@@ -213,7 +235,19 @@ class NonlinearMPC(ControllerBase):
         exact_hessian: bool = False,
     ) -> ca.Function:
         """The NLP solver: Gauss-Newton Hessian and at most :data:`GN_MAX_ITER` iterations,
-        or the exact Hessian and ``max_iter``."""
+        or the exact Hessian and ``max_iter``; built once per problem in a process (a sweep
+        worker builds a controller per run on the same plant)."""
+        key = _solver_key(problem, mpc, o, exact_hessian)
+        if key not in _SOLVERS:
+            _SOLVERS[key] = NonlinearMPC._make_solver(problem, mpc, o, exact_hessian)
+            while len(_SOLVERS) > _SOLVERS_KEPT:
+                _SOLVERS.pop(next(iter(_SOLVERS)))
+        return _SOLVERS[key]
+
+    @staticmethod
+    def _make_solver(
+        problem: ControlProblem, mpc: MPCProblem, o: NonlinearMPCOptions, exact_hessian: bool
+    ) -> ca.Function:
         N, model = mpc.N, problem.model
         F = model.discrete_exact_lag(problem.Ts)
         X = ca.SX.sym("X", 3, N + 1)
