@@ -242,13 +242,12 @@ def longest_first(tasks: Sequence[Task], run_cost: Mapping[str, float]) -> list[
     With work handed out in this order (list scheduling), the last tasks to start are the
     shortest, so the workers finish close together instead of one waiting on the slowest
     controller's last run. ``run_cost`` maps a controller name to its time per simulated
-    second [s/s] (e.g. :func:`finroll.studies.cost.probe_cost`); a name it lacks counts as
-    its largest value.
+    second [s/s] (e.g. :func:`finroll.studies.cost.probe_cost`); a name it lacks (not
+    measured) starts first.
     """
-    worst = max(run_cost.values(), default=1.0)
 
     def cost(task: Task) -> float:
-        per_s = sum(run_cost.get(r.entry.controller, worst) for r in task.runs)
+        per_s = sum(run_cost.get(r.entry.controller, math.inf) for r in task.runs)
         return per_s * task.scenario.duration
 
     return sorted(tasks, key=cost, reverse=True)
