@@ -29,6 +29,7 @@ nav:
   - The paper: paper.md
   - Seakeeping: seakeeping.md
   - Write a controller: writing-a-controller.md
+  - Deploy a controller: deploy.md
   - Tutorial: tutorial.ipynb
   - Mutation testing: mutation-testing.md
   - API reference:

@@ -69,7 +69,7 @@ def test_wall_over_solver_is_the_worst_run_and_not_measured_is_a_miss():
         {"mpc-qp": _timing("m", 1e-4, wall=1.4e-4, solver=1e-4)},
         {"mpc-qp": _timing("m", 1e-4, wall=1.6e-4, solver=1e-4)},
     ]
-    t = _target(PeerBench("paper", [], runs), "mpc-qp wall / OSQP time")
+    t = _target(PeerBench("paper", [], runs), "mpc-qp wall / QP solver time")
     assert t.value == pytest.approx(1.6)
     assert not t.passed
     assert not _target(PeerBench("paper", [], []), QP).passed  # NaN: not measured

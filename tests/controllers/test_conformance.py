@@ -14,14 +14,9 @@ from finroll.controllers.checker import NON_FINITE_STATES, check_controller
 from finroll.controllers.registry import REGISTRY, make_controller
 from finroll.plant.params import PRESETS, preset
 
-#: Known failures: (controller, preset) -> why.
-KNOWN = {
-    ("nmpc-rti", "paper-consistent-fins8"): (
-        "not repeatable after reset at saturation: step 2 gives 0.3490658485 rad against "
-        "0.3490658504 in the first run (1.9e-9 rad, the checker allows 1.35e-9; OSQP at its "
-        "1e-4 tolerance keeps some state across reset); Bryson weights on the x8 fins"
-    )
-}
+#: Known failures: (controller, preset) -> why. (nmpc-rti on the x8 fins was one with OSQP
+#: at 1e-4, not repeatable after reset to 1.9e-9 rad; its DAQP default is, issue 24.)
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize("preset_name", sorted(PRESETS))

@@ -1,4 +1,5 @@
-"""``nmpc-rti``: real-time iteration NMPC (one Gauss-Newton SQP step per sample on OSQP).
+"""``nmpc-rti``: real-time iteration NMPC (one Gauss-Newton SQP step per sample; DAQP on the
+condensed QP by default, OSQP on the sparse one with ``solver = "osqp"``).
 
 The reference is the fully converged NMPC (``nmpc-ipopt``) on the same problem: one SQP step
 per sample along the shifted trajectory must track it closely in closed loop.
@@ -94,7 +95,7 @@ def test_stage_linearization_reverse_mode_matches_forward_mode_with_fewer_instru
 def test_qp_data_gathers_equal_the_plain_construction() -> None:
     """Stage inputs from the shifted trajectory and ``Ax`` as SparseQP.update_matrices builds it."""
     problem = ControlProblem(preset("paper-printed"))
-    rti = RealTimeIterationMPC(problem, weights="paper")
+    rti = RealTimeIterationMPC(problem, weights="paper", solver="osqp")
     qp, N = rti.qp, rti.mpc.N
     x = np.array([from_deg(10.0), from_deg(-2.0), from_deg(5.0)])
     rti.reset(x)
@@ -121,7 +122,7 @@ def test_small_roll_first_move_matches_linear_mpc() -> None:
     problem = ControlProblem(preset("paper-printed"))
     x = np.array([from_deg(1.0), 0.0, 0.0])
     rti = RealTimeIterationMPC(
-        problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, weights="paper"
+        problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, weights="paper", solver="osqp"
     )
     qp = LinearMPC(problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, weights="paper")
     rti.reset(x)
@@ -176,15 +177,15 @@ def test_closed_loop_tracks_ipopt(scenario: str, changes: dict) -> None:
 
 def test_warm_start_cuts_iterations() -> None:
     sc = load_scenario("paper").replace(duration=100.0, transient=0.0)
-    warm = _run(RealTimeIterationMPC, sc, warm_start=True)
-    cold = _run(RealTimeIterationMPC, sc, warm_start=False)
+    warm = _run(RealTimeIterationMPC, sc, warm_start=True, solver="osqp")
+    cold = _run(RealTimeIterationMPC, sc, warm_start=False, solver="osqp")
     assert np.mean(warm.iterations) < 0.5 * np.mean(cold.iterations)  # measured: 15 vs 145
     assert np.allclose(warm.u, cold.u, atol=1e-6)
 
 
 def test_step_updates_matrix_values_and_vectors_only() -> None:
     problem = ControlProblem(preset("paper-printed"))
-    rti = RealTimeIterationMPC(problem, weights="paper")
+    rti = RealTimeIterationMPC(problem, weights="paper", solver="osqp")
     calls: list[str] = []
     solver = rti._solver
     solver.setup = lambda *a, **k: calls.append("setup")  # type: ignore[method-assign]
@@ -238,12 +239,13 @@ def test_default_tolerances_give_the_exact_qp_solution() -> None:
     sc = _stall_case()  # the hardest case: the nonlinear stall constraint binds
     problem = sc.control_problem()
     tight = RealTimeIterationMPC(
-        problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, weights="paper"
+        problem, eps_abs=1e-10, eps_rel=1e-10, max_iter=100_000, weights="paper", solver="osqp"
     )
     reference = simulate(tight, sc)
-    fast = _replay(RealTimeIterationMPC(problem, weights="paper"), reference)
+    fast = _replay(RealTimeIterationMPC(problem, weights="paper", solver="osqp"), reference)
     previous = _replay(
-        RealTimeIterationMPC(problem, eps_abs=1e-6, eps_rel=1e-6, weights="paper"), reference
+        RealTimeIterationMPC(problem, eps_abs=1e-6, eps_rel=1e-6, weights="paper", solver="osqp"),
+        reference,
     )
     u_fast = np.array([r.u for r in fast])
     assert np.max(np.abs(u_fast - reference.u)) < 1e-9  # measured: 0
@@ -257,7 +259,7 @@ def test_default_tolerances_give_the_exact_qp_solution() -> None:
 )
 def test_failed_polish_continues_to_the_refine_tolerance(options: dict, continues: bool) -> None:
     problem = ControlProblem(preset("paper-printed"))
-    rti = RealTimeIterationMPC(problem, **options)
+    rti = RealTimeIterationMPC(problem, solver="osqp", **options)
     solver = rti._solver
     original = solver.solve
     eps_seen: list[float] = []
@@ -290,7 +292,7 @@ def test_deterministic_after_reset_through_continuations() -> None:
     controllers agree exactly; the previous implementation repeated to 2e-12, this one to 3e-13).
     """
     sc = _stall_case()
-    rti = RealTimeIterationMPC(sc.control_problem(), weights="paper")
+    rti = RealTimeIterationMPC(sc.control_problem(), weights="paper", solver="osqp")
     first, second = simulate(rti, sc), simulate(rti, sc)
     assert any(info["refined"] for info in first.info)  # measured: 5 of 200 steps
     assert np.max(np.abs(first.u - second.u)) < 1e-9
@@ -327,11 +329,12 @@ def test_jit_is_the_default_compiles_once_per_problem_and_keeps_the_closed_loop(
     [folder] = (tmp_path / "casadi").iterdir()
     assert folder.stat().st_mode & 0o777 == 0o700  # private: a library is loaded from here
     assert [p.suffix for p in folder.iterdir()] in ([".so"], [".dylib"], [".dll"])  # no temp
-    again = RealTimeIterationMPC(problem, weights="bryson", N=10)  # same model: cached
+    again = RealTimeIterationMPC(problem, weights="bryson")  # the weights are an input
     assert again.jit_compiler is not None and len(calls) == 1
+    RealTimeIterationMPC(problem, weights="paper", N=10)  # another horizon: compiled anew
     other = ControlProblem(preset("paper-consistent"), Ts=problem.Ts)
     RealTimeIterationMPC(other, weights="paper")  # another ship: compiled anew
-    assert len(calls) == 2 and len(list((tmp_path / "casadi").iterdir())) == 2
+    assert len(calls) == 3 and len(list((tmp_path / "casadi").iterdir())) == 3
     compiled = simulate(jit, sc)
     interpreted = simulate(RealTimeIterationMPC(problem, jit=False, weights="paper"), sc)
     assert np.allclose(compiled.u, interpreted.u, rtol=0.0, atol=1e-12)  # measured: equal
@@ -402,9 +405,9 @@ def test_condensed_daqp_closed_loop_is_the_exact_rti() -> None:
     sc = load_scenario("paper")
     problem = sc.control_problem()
     dense = simulate(RealTimeIterationMPC(problem, solver="daqp"), sc)
-    tight = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100_000}
+    tight = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100_000, "solver": "osqp"}
     exact = simulate(RealTimeIterationMPC(problem, **tight), sc)
-    default = simulate(RealTimeIterationMPC(problem), sc)
+    default = simulate(RealTimeIterationMPC(problem, solver="osqp"), sc)
     assert dense.n_steps == exact.n_steps == sc.n_steps
     assert np.abs(dense.x[:, 0] - exact.x[:, 0]).max() <= 1e-9
     assert np.abs(dense.x[:, 0] - default.x[:, 0]).max() <= 1e-6
@@ -417,7 +420,7 @@ def test_condensed_rti_first_move_equals_the_sparse_qps() -> None:
     x0 = np.array([0.27, -0.045, -0.054])
     tight = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100_000}
     dense = RealTimeIterationMPC(problem, solver="daqp", weights="paper")
-    sparse = RealTimeIterationMPC(problem, weights="paper", **tight)
+    sparse = RealTimeIterationMPC(problem, weights="paper", solver="osqp", **tight)
     for c in (dense, sparse):
         c.reset(x0)
     a, b = dense.step(x0, 0.0), sparse.step(x0, 0.0)
@@ -431,3 +434,15 @@ def test_condensed_conformance(warm_start: bool) -> None:
     problem = ControlProblem(preset("paper-consistent"))
     c = RealTimeIterationMPC(problem, warm_start=warm_start, weights="paper", solver="daqp")
     check_controller(c, problem)
+
+
+@pytest.mark.slow
+def test_daqp_default_keeps_the_osqp_closed_loop_on_ss6() -> None:
+    """Issue 24: the DAQP default keeps the OSQP closed loop (the default before it) within
+    1e-6 rad of roll on ss6 too (measured 5.0e-8; paper: 1.1e-7, the test above)."""
+    sc = load_scenario("ss6")
+    problem = sc.control_problem()
+    dense = simulate(RealTimeIterationMPC(problem), sc)
+    osqp = simulate(RealTimeIterationMPC(problem, solver="osqp"), sc)
+    assert dense.n_steps == osqp.n_steps == sc.n_steps
+    assert np.abs(dense.x[:, 0] - osqp.x[:, 0]).max() <= 1e-6

@@ -165,7 +165,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time every controller interleaved in one process; print the table and the targets."""
     from finroll.cli.bench_print import print_table, print_targets
-    from finroll.studies.bench import check_targets, naive_factory, run_bench, time_passive_hour
+    from finroll.studies import bench
 
     names = args.controllers
     _prepare(args.scenario, names or [])
@@ -176,8 +176,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from finroll.cli.peers import cmd_peers
 
         return cmd_peers(args, table, _write_json)
-    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": naive_factory}
-    results = run_bench(
+    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": bench.naive_factory}
+    extra.update(bench.floor_factories(names or ["mpc-qp", "nmpc-rti"]))
+    results = bench.run_bench(
         names,
         args.scenario,
         extra=extra,
@@ -185,7 +186,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),
     )
     rows = [r.row() for r in results.values()]
-    targets = check_targets(results, time_passive_hour())
+    targets = bench.check_targets(results, bench.time_passive_hour())
     print_table(rows, table)
     print_targets(targets, table)
     if args.json:

@@ -43,6 +43,7 @@ def cmd_peers(args: Any, out: TextIO, write_json: Callable[[Any, str], None]) ->
     for c in bench.checks:
         print(f"{'pass' if c.passed else 'MISS'}  first move {c.peer} = {c.finroll}", file=out)
     print(file=out)
+    print_settings(bench.settings, out)
     runs = [[_row(t) for t in run.values()] for run in bench.runs]
     for i, rows in enumerate(runs):
         print(f"lockstep run {i + 1} of {len(runs)}", file=out)
@@ -55,10 +56,23 @@ def cmd_peers(args: Any, out: TextIO, write_json: Callable[[Any, str], None]) ->
             "checks": checks,
             "runs": runs,
             "skipped": bench.skipped,
+            "settings": bench.settings,
             "targets": [{**t.__dict__, "passed": t.passed} for t in targets],
         }
         write_json(payload, args.json)
     return 0 if all(c.passed for c in bench.checks) else 1
+
+
+def print_settings(settings: dict[str, dict[str, object]], out: TextIO) -> None:
+    """The NLP solver settings side by side: one line per option, a column per solver."""
+    if not settings:
+        return
+    names = list(settings)
+    keys = sorted({k for s in settings.values() for k in s})
+    rows = [{"option": k, **{n: str(settings[n].get(k, "-")) for n in names}} for k in keys]
+    print("NLP solver settings (finroll's beside the peers')", file=out)
+    print_table(rows, out)
+    print(file=out)
 
 
 def _row(t: LoopTiming) -> dict[str, Any]:

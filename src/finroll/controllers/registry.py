@@ -282,8 +282,8 @@ _BUILTIN = (
     ControllerSpec(
         "nmpc-rti",
         "finroll.controllers.mpc.nmpc_rti:RealTimeIterationMPC",
-        "nonlinear MPC by real-time iteration: one SQP step per sample (OSQP)",
-        ("casadi", "osqp"),
+        "nonlinear MPC by real-time iteration: one SQP step per sample (DAQP; or OSQP)",
+        ("casadi", "daqp", "osqp"),
     ),
 )
 for _spec in _BUILTIN:

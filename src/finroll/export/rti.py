@@ -39,7 +39,11 @@ def rti_export(
     """The Python controller, the template values and the generated model files."""
     from finroll.controllers.mpc.nmpc_rti import RealTimeIterationMPC
     from finroll.controllers.mpc.qp_scaling import bryson_scaling
-    from finroll.controllers.mpc.rti_condensed import condensed_rti_function, rti_layout
+    from finroll.controllers.mpc.rti_condensed import (
+        condensed_rti_function,
+        rti_layout,
+        rti_parameters,
+    )
     from finroll.controllers.mpc.rti_stage import prediction_map, stage_linearization
     from finroll.controllers.mpc.sparse_qp import SparseQP
 
@@ -48,7 +52,7 @@ def rti_export(
     ctrl = RealTimeIterationMPC(problem, **options)
     mpc, N = ctrl.mpc, ctrl.mpc.N
     scaling = bryson_scaling(SparseQP(mpc), problem.params.natural_frequency)
-    qp_fn = condensed_rti_function(stage_linearization(problem), mpc, scaling)
+    qp_fn = condensed_rti_function(stage_linearization(problem), mpc)
     x, u, d = ca.SX.sym("x", 3), ca.SX.sym("u"), ca.SX.sym("d")
     F = ca.Function("rti_F", [x, u, d], [prediction_map(problem)(x, u, d)])
     layout = rti_layout(N)
@@ -60,6 +64,7 @@ def rti_export(
         c_array("K_LQR", mpc.K),
         c_array("A_LIN", mpc.A),
         c_array("B_LIN", mpc.B[:, 0]),
+        c_array("QP_PAR", rti_parameters(mpc, scaling)),
     ]
     consts = {"SAT": sat, "DU": mpc.du, "E_RATE": 1.0 / sat, "D_S": mpc.alpha_stall}
     ints = {

@@ -11,6 +11,7 @@ this one run.
 from __future__ import annotations
 
 import functools
+import importlib.util
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from finroll import validate
-from finroll.controllers.base import Controller, ControlProblem
+from finroll.controllers.base import Controller, ControllerBase, ControlProblem, StepResult
 from finroll.controllers.lmi.naive import NaiveRobustMPC
 from finroll.controllers.registry import REGISTRY, make_controller
 from finroll.errors import FinrollError
@@ -30,9 +31,11 @@ from finroll.validate import Interval
 
 __all__ = [
     "BenchResult",
+    "DenseFloor",
     "NaiveRobustMPC",
     "TargetCheck",
     "check_targets",
+    "floor_factories",
     "naive_factory",
     "run_bench",
     "time_passive_hour",
@@ -87,6 +90,52 @@ class BenchResult:
 def naive_factory(problem: ControlProblem) -> Controller:
     """Build the naive yardstick (for ``run_bench(extra=...)``)."""
     return NaiveRobustMPC(problem)
+
+
+class DenseFloor(ControllerBase):
+    """The floor of ``mpc-qp``: its condensed QP's vectors and one warm-started DAQP solve.
+
+    The least a finroll controller's step on that QP costs on this machine (the step
+    wrapper, the matrix-vector products of the vectors, the solver call), without the plan,
+    the diagnostics and the states mapped back: ``mpc-qp``'s time against it is its overhead.
+    """
+
+    name = "mpc-qp-floor"
+
+    def __init__(self, problem: ControlProblem) -> None:
+        super().__init__(problem)
+        from finroll.controllers.mpc.linear import LinearMPC
+
+        mpc = LinearMPC(problem)
+        assert mpc.condensed is not None
+        self._cq, self._solver = mpc.condensed, mpc._dense
+        self._sat = problem.limits.alpha_sat
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """Forget the active set."""
+        super().reset(x0, t0)
+        self._solver.reset()
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        sol = self._solver.solve(*self._cq.vectors(x, None, self.u_prev))
+        return StepResult(float(sol.v[0]) * self._sat, sol.status, solver_time=sol.solver_time)
+
+
+def floor_factories(names: Sequence[str]) -> dict[str, Factory]:
+    """The floors and alternatives timed beside the controllers named: ``mpc-qp``'s dense
+    floor, its OSQP solver (the default before issue 24) and proxqp (where proxsuite is
+    installed), ``nmpc-rti``'s OSQP solver (its default before issue 24)."""
+    out: dict[str, Factory] = {}
+    if "mpc-qp" in names:
+        out["mpc-qp-floor"] = DenseFloor
+        out["mpc-qp[solver=osqp]"] = functools.partial(make_controller, "mpc-qp", solver="osqp")
+        if importlib.util.find_spec("proxsuite") is not None:
+            out["mpc-qp[solver=proxqp]"] = functools.partial(
+                make_controller, "mpc-qp", solver="proxqp"
+            )
+    if "nmpc-rti" in names:
+        out["nmpc-rti[solver=daqp]"] = functools.partial(make_controller, "nmpc-rti", solver="daqp")
+    return out
 
 
 def _states(controller: Controller, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -225,7 +274,14 @@ def check_targets(
         if "rmpc-offline" in results:
             add("rmpc-lmi / rmpc-offline", p50("rmpc-lmi") / p50("rmpc-offline"), 100.0, True)
     if "mpc-qp" in results:
-        add("mpc-qp wall / OSQP time", results["mpc-qp"].overhead, 2.0, False)
+        add("mpc-qp wall / DAQP time", results["mpc-qp"].overhead, 2.0, False)
+        if "mpc-qp-floor" in results:
+            add("mpc-qp / its dense floor", p50("mpc-qp") / p50("mpc-qp-floor"), 1.5, False)
+        if "mpc-qp[solver=osqp]" in results:
+            add("mpc-qp (OSQP) / mpc-qp", p50("mpc-qp[solver=osqp]") / p50("mpc-qp"), 2.0, True)
+    if "nmpc-rti" in results and "nmpc-rti[solver=osqp]" in results:
+        ratio = p50("nmpc-rti[solver=osqp]") / p50("nmpc-rti")
+        add("nmpc-rti (OSQP) / nmpc-rti", ratio, 1.0, True)
     if "nmpc-ipopt" in results:
         add("nmpc-ipopt wall / IPOPT time", results["nmpc-ipopt"].overhead, 1.2, False)
         if "nmpc-rti" in results:

@@ -54,6 +54,7 @@ __all__ = [
     "lockstep",
     "peer_targets",
     "run_peer_bench",
+    "solver_settings",
 ]
 
 Factory = Callable[[ControlProblem], ControllerBase]
@@ -87,6 +88,13 @@ PAIRS: tuple[Pair, ...] = (
         "Radau-3 with one element mispredicts alpha_m by up to 1e-4 rad per sample; 3x that",
     ),
     Pair(
+        "do-mpc-collocation-tuned",
+        "nmpc-ipopt",
+        lambda p: DoMPC(p, "collocation", ipopt="finroll"),
+        3e-4,
+        "do-mpc-collocation given nmpc-ipopt's IPOPT settings: the same NLP, the same bound",
+    ),
+    Pair(
         "python-control-mpc",
         "mpc-qp",
         PythonControlMPC,
@@ -107,7 +115,13 @@ PAIRS: tuple[Pair, ...] = (
 
 #: Controllers timed together: finroll's and the peers that need the same time scale.
 GROUPS: dict[str, tuple[str, ...]] = {
-    "nmpc": ("nmpc-ipopt", "nmpc-rti", "do-mpc-collocation", "do-mpc-discrete"),
+    "nmpc": (
+        "nmpc-ipopt",
+        "nmpc-rti",
+        "do-mpc-collocation",
+        "do-mpc-collocation-tuned",
+        "do-mpc-discrete",
+    ),
     "qp": ("mpc-qp", "python-control-mpc"),
     "lmi": ("rmpc-lmi", "rmpc-offline", "rmpc-naive"),
 }
@@ -269,12 +283,29 @@ class PeerBench:
     checks: list[MoveCheck]
     runs: list[dict[str, LoopTiming]] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)  # group -> why it did not run
+    settings: dict[str, dict[str, object]] = field(default_factory=dict)  # solver options
+
+
+def solver_settings(controller: ControllerBase) -> dict[str, object]:
+    """The NLP solver settings of an NMPC of the bench (finroll's or a peer's), else {}."""
+    from finroll.controllers.mpc.nmpc import NonlinearMPC
+    from finroll.studies.peers import finroll_ipopt_settings
+
+    if isinstance(controller, NonlinearMPC):
+        o = controller.options
+        out: dict[str, object] = {"ipopt.tol": o.tol, "ipopt.max_iter": o.max_iter}
+        out.update(finroll_ipopt_settings())
+        out["hess_lag"] = "Gauss-Newton (the exact Hessian after a failed solve)"
+        return out
+    return dict(getattr(controller, "settings", {}))
 
 
 #: (name, numerator, denominator, bound): ratios of median CPU times, larger is better.
 _SPEEDUPS = (
     ("nmpc-ipopt faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-ipopt", 2.0),
     ("nmpc-rti faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-rti", 20.0),
+    ("nmpc-ipopt faster than do-mpc tuned", "do-mpc-collocation-tuned", "nmpc-ipopt", 2.0),
+    ("nmpc-rti faster than do-mpc tuned", "do-mpc-collocation-tuned", "nmpc-rti", 20.0),
     ("mpc-qp faster than python-control", "python-control-mpc", "mpc-qp", 500.0),
     ("rmpc-offline faster than rmpc-lmi", "rmpc-lmi", "rmpc-offline", 100.0),
     ("rmpc-lmi faster than the rebuilt LMI", "rmpc-naive", "rmpc-lmi", 4.0),
@@ -297,7 +328,7 @@ def peer_targets(bench: PeerBench) -> list[TargetCheck]:
         out.append(TargetCheck(name, value, bound, True, note or _spread(values), valid))
     walls = [r["mpc-qp"].overhead for r in bench.runs if "mpc-qp" in r]
     value = max(walls) if walls else math.nan
-    out.append(TargetCheck("mpc-qp wall / OSQP time", value, 1.5, False, _spread(walls)))
+    out.append(TargetCheck("mpc-qp wall / QP solver time", value, 1.5, False, _spread(walls)))
     out.append(
         TargetCheck(
             "structure-exploiting NMPC faster than do-mpc",
@@ -350,6 +381,9 @@ def run_peer_bench(
             bench.skipped[g] = "do-mpc is not installed: pip install 'finroll[peers]'"
             continue
         built[g] = {name: controller_factory(name)(problem) for name in GROUPS[g]}
+        for name, ctrl in built[g].items():
+            if solver_settings(ctrl):
+                bench.settings[name] = solver_settings(ctrl)
     for g, ctrls in built.items():
         say(f"first moves: {g}")
         pairs = [

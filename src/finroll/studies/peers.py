@@ -34,7 +34,14 @@ from finroll.controllers.base import ControllerBase, ControlProblem, Status, Ste
 from finroll.controllers.mpc.problem import MPCOptions, MPCProblem, clip_command
 from finroll.errors import FinrollError
 
-__all__ = ["DISCRETIZATIONS", "DoMPC", "PythonControlMPC", "do_mpc_available", "import_do_mpc"]
+__all__ = [
+    "DISCRETIZATIONS",
+    "DoMPC",
+    "PythonControlMPC",
+    "do_mpc_available",
+    "finroll_ipopt_settings",
+    "import_do_mpc",
+]
 
 #: How :class:`DoMPC` discretises the dynamics.
 DISCRETIZATIONS = ("collocation", "discrete")
@@ -56,6 +63,15 @@ def import_do_mpc() -> Any:
             "the do-mpc peer needs the optional extra: pip install 'finroll[peers]'"
         ) from exc
     return do_mpc
+
+
+def finroll_ipopt_settings() -> dict[str, Any]:
+    """``nmpc-ipopt``'s IPOPT and CasADi options in do-mpc's ``nlpsol_opts`` form."""
+    from finroll.controllers.mpc.nmpc import _LEAN_OPTIONS, _WARM_OPTIONS
+
+    out: dict[str, Any] = {f"ipopt.{k}": v for k, v in {**_LEAN_OPTIONS, **_WARM_OPTIONS}.items()}
+    out.update({"expand": True, "calc_lam_p": False})
+    return out
 
 
 def _ocp(problem: ControlProblem, options: dict[str, Any]) -> MPCProblem:
@@ -83,6 +99,11 @@ class DoMPC(ControllerBase):
         Collocation degree (3: do-mpc's default is 2).
     tol : float
         IPOPT's tolerance (1e-8, as ``nmpc-ipopt``).
+    ipopt : {"default", "finroll"}
+        ``"finroll"``: the IPOPT settings of ``nmpc-ipopt`` where do-mpc takes them
+        (:func:`finroll_ipopt_settings`): its warm-start and lean options and the expanded
+        (SX) NLP. Not transferable: ``nmpc-ipopt``'s Gauss-Newton Hessian (do-mpc's NLP has
+        its own variable layout; it keeps IPOPT's exact Hessian). Both use MUMPS.
     **options
         The MPC options (:class:`~finroll.controllers.mpc.problem.MPCOptions`).
     """
@@ -94,6 +115,7 @@ class DoMPC(ControllerBase):
         *,
         degree: int = 3,
         tol: float = 1e-8,
+        ipopt: str = "default",
         **options: Any,
     ) -> None:
         super().__init__(problem)
@@ -102,7 +124,7 @@ class DoMPC(ControllerBase):
                 f"discretization must be one of {DISCRETIZATIONS}, got {discretization!r}"
             )
         do_mpc = import_do_mpc()
-        self.name = f"do-mpc-{discretization}"
+        self.name = f"do-mpc-{discretization}" + ("-tuned" if ipopt == "finroll" else "")
         self.ocp = o = _ocp(problem, options)
         continuous = discretization == "collocation"
         nmpc_map = problem.model.discrete_exact_lag(problem.Ts)  # nmpc-ipopt's prediction map
@@ -121,6 +143,9 @@ class DoMPC(ControllerBase):
         st.collocation_type, st.collocation_deg, st.collocation_ni = "radau", degree, 1
         st.cons_check_colloc_points = False
         st.nlpsol_opts = {"ipopt.tol": tol, "ipopt.max_iter": 200, "record_time": True}
+        if ipopt == "finroll":
+            st.nlpsol_opts.update(finroll_ipopt_settings())
+        self.settings = dict(st.nlpsol_opts)
         st.supress_ipopt_output()
         x = ca.vertcat(m.x["phi"], m.x["p"], m.x["alpha_m"])  # the symbols after setup
         ac, s = m.u["alpha_c"], m.u["s"]

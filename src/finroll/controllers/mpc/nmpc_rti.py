@@ -1,4 +1,4 @@
-"""``nmpc-rti``: nonlinear MPC by real-time iteration (one SQP step per sample, OSQP).
+"""``nmpc-rti``: nonlinear MPC by real-time iteration (one SQP step per sample).
 
 Each sample linearises the prediction map ``F`` (``model.discrete_exact_lag``: the actuator
 lag exact, 4 RK4 substeps for roll; its accuracy is stated there) and the nonlinear effective
@@ -20,8 +20,13 @@ instructions than forward mode), compiled by default (``jit``, issue 24; in CasA
 machine, at 1.7 ns per instruction, it was half of the step); OSQP's share is the numeric
 refactorisation after ``update(Ax=)``, the ADMM iterations and the polish; the block-diagonal
 Hessian's explicit zeros are dropped (:class:`.sparse_qp.SparseQP`). The tolerances and the
-scaling are RTI's own (see :class:`RTIOptions`). ``solver = "daqp"`` solves each sample's QP
-condensed instead (:mod:`.rti_condensed`: the form ``finroll export`` writes as C).
+scaling are RTI's own (see :class:`RTIOptions`).
+
+The default ``solver = "daqp"`` (issue 24) solves each sample's QP condensed instead
+(:mod:`.rti_condensed`: the form ``finroll export`` writes as C): on ``paper`` (``finroll
+bench --controllers nmpc-rti``, loaded 2-core machine) 0.36 ms a step against 4.2 ms with
+OSQP, and the exact QP solution (the OSQP closed loop at 1e-4 with polishing is 1.1e-7 rad of
+roll from it on ``paper``, 5.0e-8 on ``ss6``). What follows describes ``solver = "osqp"``.
 """
 
 from __future__ import annotations
@@ -103,10 +108,11 @@ class RTIOptions(OSQPOptions):
         4, "OSQP's Ruiz scaling passes, redone at every matrix update.", within=NON_NEGATIVE
     )
     solver: str = opt.choice(
-        "osqp",
-        "QP solver: osqp (the sparse QP) or daqp (the QP condensed to the inputs, exact; the "
-        "form finroll export writes as C).",
-        ("osqp", "daqp"),
+        "daqp",
+        "QP solver: daqp (each sample's QP condensed to the inputs, dense active set: exact; "
+        "the form finroll export writes as C) or osqp (the sparse QP, ADMM; eps_abs, eps_rel, "
+        "max_iter, polishing and scaling are its options).",
+        ("daqp", "osqp"),
     )
     jit: bool = opt.flag(
         True,
@@ -167,11 +173,12 @@ class RealTimeIterationMPC(ControllerBase):
         stage = stage_linearization(problem)
         self.jit_compiler: str | None = None
         self._dense: CondensedRTI | None = None
+        self.wave_source = mpc.wave_source  # fed by observe (wave_estimate)
         if o.solver == "daqp":
             sc = bryson_scaling(SparseQP(mpc), problem.params.natural_frequency)
-            fn = condensed_rti_function(stage, mpc, sc)
+            fn = condensed_rti_function(stage, mpc)
             fn, self.jit_compiler = jit_compile(fn, purpose=self.name) if o.jit else (fn, None)
-            self._dense, self._plan = CondensedRTI(mpc, fn, sc.c), Plan()
+            self._dense, self._plan = CondensedRTI(mpc, fn, sc), Plan()
             return
         if o.jit:
             stage, self.jit_compiler = jit_compile(stage, purpose=self.name)

@@ -11,7 +11,9 @@ Gamma_{k,j}``, ``Gamma_{k+1,k} = B_k``, and the Hessian by the backward recursio
 W_m Gamma_{m,j} + A_m' Y_{m+1,j}``, ``H_ij = B_i' Y_{i+1,j}`` (O(N^2) operations where the
 product ``Gamma' W Gamma`` would be O(N^3)). It is compiled once per problem (:mod:`.jit`) and
 is the same code that ``finroll export --controller nmpc-rti`` writes as C, so the exported
-controller computes what this one does.
+controller computes what this one does. The weights are an input, so the compiled code
+depends on the ship, the sample time and the horizon only (``finroll tune`` sweeping the
+effort knob compiles once).
 
 DAQP then refactorises the Hessian (``2N`` variables) every sample and starts from its last
 active set. The minimiser is that of the sparse QP (DAQP ends on the exact minimiser of its
@@ -22,6 +24,7 @@ polishing).
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import casadi as ca
@@ -32,7 +35,7 @@ from finroll.controllers.mpc.dense_solvers import DAQPSolver
 from finroll.controllers.mpc.problem import MPCProblem, Plan
 from finroll.controllers.mpc.qp_scaling import QPScaling
 
-__all__ = ["CondensedRTI", "condensed_rti_function", "rti_layout"]
+__all__ = ["N_PAR", "CondensedRTI", "condensed_rti_function", "rti_layout", "rti_parameters"]
 
 
 def rti_layout(N: int) -> dict[str, slice]:
@@ -58,7 +61,11 @@ def rti_layout(N: int) -> dict[str, slice]:
     return out
 
 
-def condensed_rti_function(stage: ca.Function, mpc: MPCProblem, scaling: QPScaling) -> ca.Function:
+#: Length of the weight input of :func:`condensed_rti_function`.
+N_PAR = 22
+
+
+def condensed_rti_function(stage: ca.Function, mpc: MPCProblem) -> ca.Function:
     """The condensed QP of one RTI sample as a CasADi function (see the module docstring).
 
     Parameters
@@ -66,16 +73,15 @@ def condensed_rti_function(stage: ca.Function, mpc: MPCProblem, scaling: QPScali
     stage : casadi.Function
         The stage linearisation of :func:`.rti_stage.stage_linearization`.
     mpc : MPCProblem
-    scaling : QPScaling
-        The scaling of the sparse QP (its input, slack and cost factors are used).
+        The horizon and the limits (the weights are an input: :func:`rti_parameters`).
 
     Returns
     -------
     casadi.Function
-        ``rti_qp(w) -> out`` with ``w = [x (3), d (N), xb_1..xb_N (3N), ub_0..ub_{N-1} (N)]``
-        and ``out`` the concatenation of :func:`rti_layout` (``A`` row-major: rows rate,
-        ``alpha_m``, stall upper, stall lower; columns ``N`` scaled inputs, ``N`` scaled
-        slacks).
+        ``rti_qp(w, par) -> out`` with ``w = [x (3), d (N), xb_1..xb_N (3N), ub_0..ub_{N-1}
+        (N)]``, ``par`` of :func:`rti_parameters`, and ``out`` the concatenation of
+        :func:`rti_layout` (``A`` row-major: rows rate, ``alpha_m``, stall upper, stall
+        lower; columns ``N`` scaled inputs, ``N`` scaled slacks).
 
     Notes
     -----
@@ -84,10 +90,13 @@ def condensed_rti_function(stage: ca.Function, mpc: MPCProblem, scaling: QPScali
     around one mapped call of the stage: it compiles in seconds where the same condensing
     written out as scalar expressions (about 2.5e4 of them) took 40 s at ``-O2``.
     """
-    N, Q, P, R = mpc.N, ca.DM(mpc.Q), ca.DM(mpc.P), mpc.R
-    sat, stall, c = mpc.limits.alpha_sat, mpc.alpha_stall, scaling.c
+    N = mpc.N
+    sat, stall = mpc.limits.alpha_sat, mpc.alpha_stall
     e_rate, big = 1.0 / sat, 1e30
     w = ca.MX.sym("w", 3 + 5 * N)
+    par = ca.MX.sym("par", N_PAR)  # the weights: an input, so one compilation serves them all
+    Q, P = ca.reshape(par[0:9], 3, 3), ca.reshape(par[9:18], 3, 3)
+    R, c, w1, w2 = par[18], par[19], par[20], par[21]
     x0 = w[0:3]
     xb = ca.horzcat(x0, ca.reshape(w[3 + N : 3 + 4 * N], 3, N))
     so = stage.map(N)(ca.vertcat(xb[:, :N], w[3 + 4 * N :].T, w[3 : 3 + N].T, xb[:, 1:]))
@@ -110,8 +119,8 @@ def condensed_rti_function(stage: ca.Function, mpc: MPCProblem, scaling: QPScali
         Y = ca.mtimes(W[m], gam[m]) + ca.mtimes(A[m].T, Y)
         y = ca.mtimes(W[m], zeta[m]) + ca.mtimes(A[m].T, y)
     H_uu = ca.vertcat(*H_rows) + R * eye
-    Hs = ca.diagcat(c * sat**2 * H_uu, (c * stall**2 * mpc.slack_quadratic) * eye)
-    fs = ca.vertcat(c * sat * ca.vertcat(*f), ca.DM.ones(N) * (c * stall * mpc.slack_weight))
+    Hs = ca.diagcat(c * sat**2 * H_uu, (c * stall**2 * w2) * eye)
+    fs = ca.vertcat(c * sat * ca.vertcat(*f), ca.DM.ones(N) * (c * stall * w1))
     rate = ca.DM(N, N)
     for k in range(N):
         rate[k, k] = 1.0
@@ -144,7 +153,19 @@ def condensed_rti_function(stage: ca.Function, mpc: MPCProblem, scaling: QPScali
         ca.vertcat(*G),
         hv,
     )
-    return ca.Function("rti_qp", [w], [ca.densify(out)])
+    return ca.Function("rti_qp", [w, par], [ca.densify(out)])
+
+
+def rti_parameters(mpc: MPCProblem, scaling: QPScaling) -> np.ndarray:
+    """The ``par`` input of :func:`condensed_rti_function`: ``Q``, ``P`` (column-major),
+    ``R``, the cost scale ``c``, the slack's L1 and quadratic weights."""
+    return np.concatenate(
+        [
+            mpc.Q.ravel(order="F"),
+            mpc.P.ravel(order="F"),
+            [mpc.R, scaling.c, mpc.slack_weight, mpc.slack_quadratic],
+        ]
+    )
 
 
 class CondensedRTI:
@@ -155,26 +176,28 @@ class CondensedRTI:
     mpc : MPCProblem
     qp_fn : casadi.Function
         :func:`condensed_rti_function` (compiled or not).
-    scaling_c : float
-        The cost scale of the QP (``cost`` in the step's info is the condensed objective
-        divided by it, constants dropped).
+    scaling : QPScaling
+        The scaling of the sparse QP (``cost`` in the step's info is the condensed objective
+        divided by its cost scale, constants dropped).
     """
 
-    def __init__(self, mpc: MPCProblem, qp_fn: ca.Function, scaling_c: float) -> None:
+    def __init__(self, mpc: MPCProblem, qp_fn: ca.Function, scaling: QPScaling) -> None:
         N = mpc.N
         self.mpc, self.N = mpc, N
         self.layout = rti_layout(N)
         self._w = np.zeros(3 + 5 * N)
         self._out = np.zeros(self.layout["offset"].stop)
         self._buffer, self._evaluate = qp_fn.buffer()
+        self._par = rti_parameters(mpc, scaling)
         self._buffer.set_arg(0, memoryview(self._w))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_arg(1, memoryview(self._par))  # type: ignore[call-arg, arg-type]
         self._buffer.set_res(0, memoryview(self._out))  # type: ignore[call-arg, arg-type]
         self._d_u = np.full(N, mpc.limits.alpha_sat)
         self._d_s = np.full(N, mpc.alpha_stall)
         self.lv = np.concatenate([np.full(N, -1.0), np.zeros(N)])
         self.uv = np.concatenate([np.full(N, 1.0), np.full(N, 1e30)])
         self._e_rate = 1.0 / mpc.limits.alpha_sat
-        self._c = scaling_c
+        self._c = scaling.c
         self._solver: DAQPSolver | None = None
         self._warm = mpc.warm_start
         self.z: np.ndarray | None = None
@@ -194,13 +217,6 @@ class CondensedRTI:
         lo[0] = (u_prev - mpc.du) * self._e_rate  # the first rate row, from the last command
         hi[0] = (u_prev + mpc.du) * self._e_rate
         return o[L["hess"]].reshape(nv, nv), o[L["rows"]].reshape(nr, nv), o[L["f"]], lo, hi
-
-    def solve(self, x: np.ndarray, t: float, u_prev: float) -> Any:
-        """One condensed QP solve; the DenseSolve of the scaled inputs and slacks."""
-        H, A, f, lo, hi = self.qp(x, t, u_prev)
-        if self._solver is None:
-            self._solver = DAQPSolver(H, A, self.lv, self.uv, f, lo, hi, warm_start=self._warm)
-        return self._solver.solve(f, lo, hi, H=H, C=A)
 
     def primal(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The full primal ``z`` [SI] of the scaled ``v``: states from the responses."""
@@ -222,8 +238,17 @@ class CondensedRTI:
     def step(self, x: np.ndarray, t: float, u_prev: float, plan: Plan) -> StepResult:
         """One RTI sample; ``self.z`` (the trajectory) moves on by one stage."""
         mpc = self.mpc
-        sol = self.solve(x, t, u_prev)
-        info: dict[str, Any] = {"qp_status": sol.flag, "preview": mpc.preview is not None}
+        start = time.perf_counter()
+        H, A, f, lo, hi = self.qp(x, t, u_prev)
+        linearize_time = time.perf_counter() - start
+        if self._solver is None:
+            self._solver = DAQPSolver(H, A, self.lv, self.uv, f, lo, hi, warm_start=self._warm)
+        sol = self._solver.solve(f, lo, hi, H=H, C=A)
+        info: dict[str, Any] = {
+            "qp_status": sol.flag,
+            "preview": mpc.preview is not None,
+            "linearize_time": linearize_time,  # the condensed QP's evaluation [s]
+        }
         ok = not sol.status.is_failure
         z = self.primal(x, sol.v) if ok else np.zeros(0)
         assert self.z is not None
