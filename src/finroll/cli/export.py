@@ -27,15 +27,21 @@ def cmd_export(args: argparse.Namespace) -> int:
     )
     if not args.build:
         return 0
-    from finroll.export.build import build_export, run_driver
+    from finroll.export.build import build_export, python_replay, run_driver
 
     library = build_export(out)
     timing = run_driver(out, repeats=args.repeats)
+    python_s, python_du = python_replay(out, repeats=args.repeats)
     print(f"built {library}")
     print(
         f"C driver (build/finroll_bench replay.csv {args.repeats}): {timing.steps} steps, "
         f"median {1e6 * timing.median:.1f} us, p99 {1e6 * timing.p99:.1f} us per step; "
         f"commands within {timing.max_abs_du:.1e} rad of the Python controller's"
+    )
+    print(
+        f"Python {args.controller} on the same replay: median {1e6 * python_s:.1f} us per step "
+        f"(commands within {python_du:.1e} rad of the recorded ones); C is "
+        f"{python_s / timing.median:.1f}x faster"
     )
     if timing.max_abs_du > 1e-8:
         print("finroll export: the C commands differ from the Python ones", file=sys.stderr)

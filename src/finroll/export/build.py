@@ -18,7 +18,14 @@ from pathlib import Path
 from finroll.controllers.mpc.jit import find_compiler
 from finroll.errors import FinrollError
 
-__all__ = ["CFLAGS_CTRL", "CFLAGS_DAQP", "DriverTiming", "build_export", "run_driver"]
+__all__ = [
+    "CFLAGS_CTRL",
+    "CFLAGS_DAQP",
+    "DriverTiming",
+    "build_export",
+    "python_replay",
+    "run_driver",
+]
 
 #: Flags of the controller's own sources and the CasADi-generated model.
 CFLAGS_CTRL = ("-O2", "-ffp-contract=off", "-fPIC", "-std=c99")
@@ -126,3 +133,40 @@ def run_driver(folder: str | Path, repeats: int = 5) -> DriverTiming:
         float(v["max_abs_du_rad"]),
         int(v["fallbacks"]),
     )
+
+
+def python_replay(folder: str | Path, repeats: int = 5) -> tuple[float, float]:
+    """The Python controller an export was made from, timed on its ``replay.csv``.
+
+    The same states and last commands the C driver replays, through ``step`` of the
+    controller built from ``finroll_export.json`` (controller, options, scenario): returns
+    its median step time [s] and its largest difference from the recorded commands [rad].
+    """
+    import csv
+    import json
+    import time
+
+    import numpy as np
+
+    from finroll.controllers.base import ControllerBase
+    from finroll.controllers.registry import make_controller
+    from finroll.scenario import load_scenario
+
+    folder = Path(folder)
+    meta = json.loads((folder / "finroll_export.json").read_text(encoding="utf-8"))
+    with open(folder / "replay.csv", encoding="utf-8", newline="") as f:
+        rows = np.array([[float(v) for v in r] for r in list(csv.reader(f))[1:]])
+    problem = load_scenario(meta["scenario"]).control_problem()
+    ctrl = make_controller(meta["controller"], problem, **meta["options"])
+    assert isinstance(ctrl, ControllerBase)
+    times, worst = [], 0.0
+    for r in range(repeats):
+        ctrl.reset(rows[0, 1:4], rows[0, 0])
+        for row in rows:
+            ctrl.u_prev = float(row[4])
+            start = time.perf_counter()
+            u = ctrl.step(row[1:4], float(row[0])).u
+            times.append(time.perf_counter() - start)
+            if r == 0:
+                worst = max(worst, abs(u - float(row[5])))
+    return float(np.median(times)), worst
