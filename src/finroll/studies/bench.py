@@ -134,7 +134,7 @@ def floor_factories(names: Sequence[str]) -> dict[str, Factory]:
                 make_controller, "mpc-qp", solver="proxqp"
             )
     if "nmpc-rti" in names:
-        out["nmpc-rti[solver=daqp]"] = functools.partial(make_controller, "nmpc-rti", solver="daqp")
+        out["nmpc-rti[solver=osqp]"] = functools.partial(make_controller, "nmpc-rti", solver="osqp")
     return out
 
 
