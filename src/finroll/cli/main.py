@@ -19,7 +19,6 @@ from typing import Any
 
 from finroll import __version__
 from finroll.cli.checks import (
-    LazyChoices,
     OneLineParser,
     check_output_dir,
     check_output_file,
@@ -30,8 +29,10 @@ from finroll.cli.checks import (
     positive_int,
     weights_option,
 )
-from finroll.cli.estimators import add_estimators_command
+from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.export import add_export_command
+from finroll.cli.linearize import add_linearize_command
+from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.progress import step_reporter
@@ -70,18 +71,6 @@ def cmd_consistency(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_linearize(args: argparse.Namespace) -> int:
-    """Linearise a preset at the origin and write A, B, E, C, D, poles, wn and zeta as JSON."""
-    from finroll.plant.linearize import linearize
-    from finroll.plant.params import preset
-
-    params = preset(args.preset)
-    check_output_file(args.json or "-", "--json")
-    lin = linearize(params, Ts=args.Ts if args.discrete else None)
-    _write_json(lin.to_dict(), args.json or "-")
-    return 0
-
-
 def cmd_controllers(args: argparse.Namespace) -> int:
     """List the registered controllers (usable here or not), or one controller's options."""
     from finroll.controllers.registry import REGISTRY, describe
@@ -98,22 +87,11 @@ def cmd_controllers(args: argparse.Namespace) -> int:
     return 0
 
 
-def _prepare(scenario: str, controllers: Sequence[str], estimator: str | None = None) -> Any:
-    """Load the scenario (with ``--estimator``) and check the names before anything runs."""
-    from finroll.controllers.registry import spec
-    from finroll.scenario import load_scenario
-
-    sc = load_scenario(scenario)
-    for name in controllers:
-        spec(name)
-    return sc if estimator is None else sc.replace(estimator_name=estimator)
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one controller on one scenario; print or write its metrics and timing as JSON."""
     from finroll.simulation.comparison import run_comparison
 
-    sc = _prepare(args.scenario, [args.controller], args.estimator)
+    sc = prepare_scenario(args.scenario, [args.controller], args.estimator, "run")
     check_output_file(args.json or "-", "--json")
     if args.plot:
         check_output_file(args.plot, "--plot", stdout=False)
@@ -146,7 +124,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from finroll.report.comparison import write_comparison_report
     from finroll.simulation.comparison import run_comparison
 
-    sc, fronts = _prepare(args.scenario, args.controllers, args.estimator), fronts_of(args)
+    sc = prepare_scenario(args.scenario, args.controllers, args.estimator, "compare")
+    fronts = fronts_of(args)
     options = run_options(args.weights, args.controllers)
     check_output_dir(args.out)
     comparison = run_comparison(
@@ -168,7 +147,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from finroll.studies import bench
 
     names = args.controllers
-    _prepare(args.scenario, names or [])
+    prepare_scenario(args.scenario, names or [])
     if args.json:
         check_output_file(args.json, "--json")
     table = sys.stderr if args.json == "-" else sys.stdout  # stdout then carries only JSON
@@ -274,17 +253,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the findings as JSON ('-': stdout)")
     p.set_defaults(func=cmd_consistency)
 
-    p = sub.add_parser("linearize", help="linearised model of a preset as JSON")
-    p.add_argument(
-        "--preset",
-        default="paper-consistent",
-        choices=LazyChoices("finroll.plant.params", "PRESETS"),
-        help="plant preset",
-    )
-    p.add_argument("--discrete", action="store_true", help="Jacobians of the sampled map")
-    p.add_argument("--Ts", type=float, default=0.5, help="sample time [s] for --discrete")
-    p.add_argument("--json", metavar="FILE", help="output file ('-' or omitted: stdout)")
-    p.set_defaults(func=cmd_linearize)
+    add_linearize_command(sub)
+    add_manoeuvre_command(sub)
 
     p = sub.add_parser("controllers", help="list the controllers, or one's options")
     p.add_argument("name", nargs="?", help="a registered controller: list its options")

@@ -30,7 +30,6 @@ from finroll.export.daqp_sources import daqp_sources, daqp_version
 from finroll.folders import write_folder
 from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.harness import simulate
-from finroll.tuned import with_scenario_weights
 
 __all__ = ["EXPORTABLE", "META", "export_controller", "problem_key"]
 
@@ -129,7 +128,7 @@ def export_controller(
     if controller not in EXPORTABLE:
         raise FinrollError(f"finroll export: --controller must be one of {', '.join(EXPORTABLE)}")
     sc = load_scenario(scenario)
-    options = with_scenario_weights(controller, dict(options or {}), sc.controller.weights)
+    options = dict(options or {})  # the scenario's weight set comes with its problem
     problem = sc.control_problem()
     sources = daqp_sources(daqp_sdist)  # first: it may need the network, and fail in one line
     if controller == "mpc-qp":
