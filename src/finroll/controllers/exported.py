@@ -10,6 +10,7 @@ for (another ship or sample time), named by ``finroll_export.json``.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -17,13 +18,24 @@ from typing import Any
 
 import numpy as np
 
+from finroll.cache import content_key
 from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
 from finroll.errors import FinrollError
 
-__all__ = ["EXPORTED_PREFIX", "ExportedController", "FinrollInfo"]
+__all__ = ["EXPORTED_PREFIX", "META", "ExportedController", "FinrollInfo", "problem_key"]
 
 #: The controller name prefix of an exported folder: ``exported:DIR``.
 EXPORTED_PREFIX = "exported:"
+#: The metadata file of an exported folder.
+META = "finroll_export.json"
+
+
+def problem_key(problem: ControlProblem) -> str:
+    """What an exported controller was made for: the ship and the sample time (16 hex)."""
+    fields = dataclasses.asdict(problem.params)
+    return content_key([json.dumps(fields, sort_keys=True, default=repr), repr(problem.Ts)])[:16]
+
+
 _STATUS = {0: Status.OK, -1: Status.INFEASIBLE, -2: Status.FAILED}
 
 
@@ -85,8 +97,6 @@ class ExportedController(ControllerBase):
 
     def __init__(self, problem: ControlProblem, folder: str | Path) -> None:
         super().__init__(problem)
-        from finroll.export.writer import META, problem_key
-
         self.folder = Path(folder)
         try:
             self.meta = json.loads((self.folder / META).read_text(encoding="utf-8"))

@@ -11,7 +11,6 @@ the Python controller's closed loop on the scenario (``replay.csv``) to replay t
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -21,8 +20,8 @@ import jinja2
 import numpy as np
 
 from finroll import __version__
-from finroll.cache import content_key
 from finroll.controllers.base import ControlProblem
+from finroll.controllers.exported import META, problem_key
 from finroll.errors import FinrollError
 from finroll.export.build import CFLAGS_CTRL, CFLAGS_DAQP
 from finroll.export.c_text import c_array, c_double
@@ -31,19 +30,11 @@ from finroll.folders import write_folder
 from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.harness import simulate
 
-__all__ = ["EXPORTABLE", "META", "export_controller", "problem_key"]
+__all__ = ["EXPORTABLE", "export_controller"]
 
 #: The controllers ``finroll export`` writes as C.
 EXPORTABLE = ("mpc-qp", "nmpc-rti")
-#: The metadata file of an exported folder.
-META = "finroll_export.json"
 _TEMPLATES = Path(__file__).parent / "templates"
-
-
-def problem_key(problem: ControlProblem) -> str:
-    """What an exported controller was made for: the ship and the sample time (16 hex)."""
-    fields = dataclasses.asdict(problem.params)
-    return content_key([json.dumps(fields, sort_keys=True, default=repr), repr(problem.Ts)])[:16]
 
 
 def _mpc_qp(problem: ControlProblem, options: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
