@@ -102,3 +102,14 @@ def test_sizing_campaigns_keep_the_hull_damping_of_the_fin_presets():
         truth = cfg.base.resolve().truth
         want = paper_consistent_fins(k)
         assert dataclasses.replace(truth, name=want.name) == want
+
+
+def test_at_sea_longest_first_gives_the_same_tables(tmp_path):
+    """Issue 24: one run per work unit, started longest first by a measured cost, changes
+    the order of the work and nothing else (the same rows, to the last bit)."""
+    from finroll.studies.at_sea import run_studies
+
+    kw = {"seeds": 1, "duration": 40.0, "studies": ["at-sea"], "workers": 0, "progress": False}
+    plain = run_studies(tmp_path / "plain", ["pid", "lqr"], **kw)
+    ordered = run_studies(tmp_path / "ordered", ["pid", "lqr"], run_cost={"lqr": 2.0}, **kw)
+    assert plain["at-sea"] == ordered["at-sea"]
