@@ -200,6 +200,8 @@ def plan_runs(cfg: SweepConfig) -> list[Run]:
                 "labels": common,
                 "controller": entry.controller,
                 "options": dict(entry.options),
+                # only when set: the keys of entries without one stay what they were
+                **({"estimator": entry.estimator} if entry.estimator is not None else {}),
             }
             key = f"{entry.label}-{_digest(material)}"
             labels = {
@@ -241,13 +243,16 @@ def longest_first(tasks: Sequence[Task], run_cost: Mapping[str, float]) -> list[
 
     With work handed out in this order (list scheduling), the last tasks to start are the
     shortest, so the workers finish close together instead of one waiting on the slowest
-    controller's last run. ``run_cost`` maps a controller name to its time per simulated
-    second [s/s] (e.g. :func:`finroll.studies.cost.probe_cost`); a name it lacks (not
-    measured) starts first.
+    controller's last run. ``run_cost`` maps a controller label (or name) to its time per
+    simulated second [s/s] (e.g. :func:`finroll.studies.cost.probe_cost`); a run it has no
+    cost for (not measured) starts first.
     """
 
     def cost(task: Task) -> float:
-        per_s = sum(run_cost.get(r.entry.controller, math.inf) for r in task.runs)
+        per_s = sum(
+            run_cost.get(r.entry.label, run_cost.get(r.entry.controller, math.inf))
+            for r in task.runs
+        )
         return per_s * task.scenario.duration
 
     return sorted(tasks, key=cost, reverse=True)
