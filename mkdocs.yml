@@ -32,6 +32,7 @@ nav:
   - Seakeeping: seakeeping.md
   - The container ship (4-DOF): son-nomoto.md
   - Write a controller: writing-a-controller.md
+  - Deploy a controller: deploy.md
   - Tutorial: tutorial.ipynb
   - Glossary: glossary.md
   - Mutation testing: mutation-testing.md

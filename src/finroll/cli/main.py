@@ -37,6 +37,7 @@ from finroll.cli.compare import (
     prepare_variants,
 )
 from finroll.cli.estimators import add_estimators_command, prepare_scenario
+from finroll.cli.export import add_export_command
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.paper import add_consistency_command, add_reproduce_command
@@ -83,7 +84,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time every controller interleaved in one process; print the table and the targets."""
     from finroll.cli.bench_print import print_table, print_targets
-    from finroll.studies.bench import check_targets, naive_factory, run_bench, time_passive_hour
+    from finroll.studies import bench
 
     names = args.controllers
     prepare_scenario(args.scenario, names or [])
@@ -94,8 +95,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from finroll.cli.peers import cmd_peers
 
         return cmd_peers(args, table, _write_json)
-    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": naive_factory}
-    results = run_bench(
+    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": bench.naive_factory}
+    extra.update(bench.floor_factories(names or ["mpc-qp", "nmpc-rti"]))
+    results = bench.run_bench(
         names,
         args.scenario,
         extra=extra,
@@ -103,7 +105,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),
     )
     rows = [r.row() for r in results.values()]
-    targets = check_targets(results, time_passive_hour())
+    targets = bench.check_targets(results, bench.time_passive_hour())
     print_table(rows, table)
     print_targets(targets, table)
     if args.json:
@@ -148,9 +150,8 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
         args.out,
         variants,
         options=options,
-        seeds=args.seeds,
-        duration=args.duration,
-        samples=args.samples,
+        **kw,
+        run_cost=cost.per_s,
         studies=args.studies,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -231,6 +232,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_sweep_command(sub)
     add_tune_command(sub)
+    add_export_command(sub)
 
     add_compare_command(sub)
     add_estimators_command(sub)  # also --estimator on run, compare and at-sea

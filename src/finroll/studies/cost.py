@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from finroll.controllers.registry import make_controller
@@ -55,6 +55,9 @@ class CampaignCost:
         Estimated wall time [s], start-up and report included.
     overhead_s : float
         The part of it that is not runs: probe, worker start, wave synthesis, report [s].
+    per_s : dict of str to float
+        Each controller's (and passive's) measured wall time per simulated second [s/s]:
+        the order the runs start in (longest first).
     """
 
     runs: dict[str, int]
@@ -62,6 +65,7 @@ class CampaignCost:
     workers: int
     estimate_s: float
     overhead_s: float = 0.0
+    per_s: dict[str, float] = field(default_factory=dict)
 
     def line(self) -> str:
         """``352 runs (at-sea 160, ...) of 1800 s; estimated 1.2 h on 2 workers ...``."""
@@ -177,7 +181,9 @@ def campaign_cost(
         + points * extra["resolve"] / n
         + _FIGURES_PER_STUDY * len(configs) * extra["figure"]
     )
-    return CampaignCost(runs, duration, n, points * per_point / n + overhead, overhead)
+    per_s = {name: rate for name, (_, rate) in cost.items()}
+    estimate = points * per_point / n + overhead
+    return CampaignCost(runs, duration, n, estimate, overhead, per_s)
 
 
 def studies_cost(
