@@ -285,7 +285,9 @@ def test_using_a_plugin_that_fails_at_import_is_one_line_exit_2(hostile_site, tm
 
 def test_other_controllers_run_with_the_broken_plugins_installed(hostile_site, tmp_path):
     calm = str(hostile_site / "calm.toml")
-    done = _finroll(hostile_site, "run", "--scenario", calm, "--controller", "pid", cwd=tmp_path)
+    done = _finroll(
+        hostile_site, "run", "--scenario", calm, "--controller", "pid", "--json", "-", cwd=tmp_path
+    )
     assert done.returncode == 0 and json.loads(done.stdout)["outcome"] == "ok", done.stderr
 
 

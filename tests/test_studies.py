@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -112,4 +113,8 @@ def test_at_sea_longest_first_gives_the_same_tables(tmp_path):
     kw = {"seeds": 1, "duration": 40.0, "studies": ["at-sea"], "workers": 0, "progress": False}
     plain = run_studies(tmp_path / "plain", ["pid", "lqr"], **kw)
     ordered = run_studies(tmp_path / "ordered", ["pid", "lqr"], run_cost={"lqr": 2.0}, **kw)
-    assert plain["at-sea"] == ordered["at-sea"]
+    # json.dumps writes each float by its shortest repr, so equal text is equal to the last
+    # bit; it also compares the NaN spreads of a single seed, which == on dicts cannot
+    assert json.dumps(plain["at-sea"], sort_keys=True) == json.dumps(
+        ordered["at-sea"], sort_keys=True
+    )

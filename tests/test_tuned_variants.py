@@ -139,10 +139,12 @@ def test_compare_with_tuned_and_seeds(short_tune, tmp_path) -> None:
     report = (tmp_path / "r" / "report.md").read_text()
     assert "Over wave seeds" in report and "kf@tuned" in report and "pl-nat@tuned" in report
     rows = (tmp_path / "r" / "metrics.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 4 * 2  # 4 controllers x 2 seeds
+    assert len(rows) == 1 + (4 + 1) * 2  # 4 controllers and the passive reference x 2 seeds
     results = json.loads((tmp_path / "r" / "results.json").read_text())
     got = {c["controller"]: c["metrics"] for c in results["controllers"]}
-    assert set(got) == {"phase-lead", "mpc-qp@tuned", "kf@tuned", "pl-nat@tuned"}
+    # passive is a run of every output (issue 25), the reference the others are measured by
+    assert set(got) == {"passive", "phase-lead", "mpc-qp@tuned", "kf@tuned", "pl-nat@tuned"}
+    got.pop("passive")
     assert all(math.isfinite(m["rms_roll_reduction_pct"]) for m in got.values())
 
 

@@ -5,8 +5,9 @@ Run it in the virtual environment where the README's test command has just passe
     python tools/freeze_constraints.py
 
 and commit the file. A user reproduces that environment with
-``python -m pip install -c constraints.txt -e ".[dev,docs,gym,peers,data]"``; without ``-c``
-pip takes the newest releases that ``pyproject.toml`` allows, which the suite must pass too.
+``python -m pip install -c constraints.txt -e ".[dev,docs,gym,peers,data,interactive]"``;
+without ``-c`` pip takes the newest releases that ``pyproject.toml`` allows, which the suite
+must pass too.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ def main() -> None:
     pins = [line for line in frozen.splitlines() if line and not line.startswith("finroll")]
     header = [
         "# The versions the test suite last passed with (all extras), for pip's -c option:",
-        '#   python -m pip install -c constraints.txt -e ".[dev,docs,gym,peers,data]"',
+        '#   python -m pip install -c constraints.txt -e ".[dev,docs,gym,peers,data,interactive]"',
         "# Written by `python tools/freeze_constraints.py` on Python "
         f"{platform.python_version()} ({platform.system()} {platform.machine()}).",
     ]
