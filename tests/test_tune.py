@@ -429,3 +429,54 @@ def test_the_spread_of_two_seeds_is_their_sample_standard_deviation():
     point = summarize_point(rows)
     assert point["roll_reduction_std_pct"] == pytest.approx(statistics.stdev([10.0, 14.0]))
     assert point["rms_fin_std_deg"] == pytest.approx(statistics.stdev([2.0, 3.0]))
+
+
+# The per-seed reading of a front (issue 21's paired differences), against np.interp seed by seed
+def _seeded_front() -> list[dict]:
+    per_seed = [{1: 4.0, 2: 6.0}, {1: 9.0, 2: 13.0}, {1: 15.0, 2: 16.0}]
+    return [
+        {
+            "rms_fin_deg": fin,
+            "roll_reduction_pct": (s[1] + s[2]) / 2,
+            "per_seed": {k: {"roll_reduction_pct": v, "rms_fin_deg": fin} for k, v in s.items()},
+        }
+        for fin, s in zip((2.0, 5.0, 9.0), per_seed, strict=True)
+    ]
+
+
+@pytest.mark.parametrize("x", [2.0, 2.5, 5.0, 6.0, 8.999, 9.0])
+def test_seeds_at_effort_interpolates_each_seed_like_np_interp(x) -> None:
+    from finroll.studies.tuning.fronts import at_effort, seeds_at_effort
+
+    front = _seeded_front()
+    fin = [p["rms_fin_deg"] for p in front]
+    got = seeds_at_effort(front, x)
+    assert got is not None and set(got) == {1, 2}
+    for seed in (1, 2):
+        want = np.interp(x, fin, [p["per_seed"][seed]["roll_reduction_pct"] for p in front])
+        assert got[seed] == pytest.approx(want, rel=1e-12)
+    assert np.mean(list(got.values())) == pytest.approx(at_effort(front, x), rel=1e-12)
+
+
+def test_seeds_at_effort_answers_nothing_it_cannot_read() -> None:
+    from finroll.studies.tuning.fronts import seeds_at_effort
+
+    front = _seeded_front()
+    assert seeds_at_effort(front, 1.999) is None and seeds_at_effort(front, 9.001) is None
+    assert seeds_at_effort([], 5.0) is None
+    assert seeds_at_effort([{k: v for k, v in front[0].items() if k != "per_seed"}], 2.0) is None
+    other = [front[0], {**front[1], "per_seed": {1: front[1]["per_seed"][1]}}]
+    assert seeds_at_effort(other, 3.0) is None  # the two points hold different seeds
+    assert seeds_at_effort(front, 3.0, key="rms_roll_reduction_pct") is None  # key absent
+    one = seeds_at_effort(front[:1], 2.0)  # a front of one point, read at its own fin angle
+    assert one == {1: 4.0, 2: 6.0}
+
+
+def test_dominating_is_the_best_front_point_at_no_more_fin() -> None:
+    from finroll.studies.tuning.fronts import dominating
+
+    front = _seeded_front()
+    assert dominating(front, {"rms_fin_deg": 5.0})["rms_fin_deg"] == 5.0  # equal fin counts
+    assert dominating(front, {"rms_fin_deg": 8.9})["rms_fin_deg"] == 5.0
+    assert dominating(front, {"rms_fin_deg": 4.9})["rms_fin_deg"] == 2.0
+    assert dominating(front, {"rms_fin_deg": 1.9}) is None
