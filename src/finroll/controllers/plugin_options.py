@@ -46,9 +46,9 @@ def constructor_options(cls: type) -> tuple[list[OptionInfo], bool]:
     """``(options, open)``: what ``finroll controllers NAME`` lists, and whether the class also
     takes options it does not name (``**options``).
 
-    From its ``Options`` class when it has one (:meth:`Options.describe`), else from its
-    constructor's signature: each keyword parameter with its default (``required`` when it
-    has none) and its annotation as the allowed values.
+    From its ``Options`` class when it has one (:meth:`~finroll.fields.Options.describe`), else from
+    its constructor's signature: each keyword parameter with its default (``required`` when it has
+    none) and its annotation as the allowed values.
     """
     options = getattr(cls, "Options", None)
     if options is not None and hasattr(options, "describe"):

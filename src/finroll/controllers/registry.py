@@ -117,9 +117,9 @@ _MAX_SOURCE_BYTES = 2_000_000
 def static_docstring(entry_point: str) -> str | None:
     """The docstring of the class ``"package.module:Class"`` read from its source file.
 
-    The module is found as the import system would find it (:class:`importlib.machinery.
-    PathFinder`, package by package) but nothing is executed: no package ``__init__``, no
-    module body. None when the source cannot be found or parsed, or has no such class.
+    The module is found as the import system would find it (``importlib.machinery.PathFinder``,
+    package by package) but nothing is executed: no package ``__init__``, no module body. None when
+    the source cannot be found or parsed, or has no such class.
     """
     module, _, attr = entry_point.partition(":")
     locations: list[str] | None = None

@@ -1,10 +1,10 @@
 """The export of ``nmpc-rti``: its condensed QP function and prediction map as CasADi C code.
 
-The exported controller is ``nmpc-rti`` with ``solver = "daqp"`` (:mod:`finroll.controllers.
-mpc.rti_condensed`): each sample evaluates the generated ``rti_qp`` (the stage
-linearisations along the shifted trajectory and the condensed QP, the very function the
-Python controller compiles), solves it with DAQP, and shifts the solution with the LQR tail;
-``rti_F`` (the prediction map) gives the LQR rollout a reset starts from.
+The exported controller is ``nmpc-rti`` with ``solver = "daqp"``
+(:mod:`~finroll.controllers.mpc.rti_condensed`): each sample evaluates the generated ``rti_qp`` (the
+stage linearisations along the shifted trajectory and the condensed QP, the very function the Python
+controller compiles), solves it with DAQP, and shifts the solution with the LQR tail; ``rti_F`` (the
+prediction map) gives the LQR rollout a reset starts from.
 """
 
 from __future__ import annotations

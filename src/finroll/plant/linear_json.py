@@ -1,13 +1,12 @@
 """The JSON form of a :class:`~finroll.plant.linearize.LinearModel`, read back and checked whole.
 
-What :meth:`LinearModel.to_dict` writes (``finroll linearize --json``) is read back by
-:func:`linear_model_fields` into the model's fields, and nothing else is accepted: every key
-known, ``Ts_s`` null (continuous) or a finite sample time > 0 agreeing with ``discrete``,
+What :meth:`~finroll.plant.linearize.LinearModel.to_dict` writes (``finroll linearize --json``) is
+read back by :func:`linear_model_fields` into the model's fields, and nothing else is accepted:
+every key known, ``Ts_s`` null (continuous) or a finite sample time > 0 agreeing with ``discrete``,
 each matrix a nested list of finite numbers (``true`` is not a number) of the shape that the
-operating point and the signal names give, the names distinct strings, ``preset`` a
-finroll preset or ``"custom"``. Each failure is a one-line
-:class:`~finroll.errors.FinrollError` naming the key. The derived entries (poles, natural
-frequency, damping) are recomputed from the matrices, not read.
+operating point and the signal names give, the names distinct strings, ``preset`` a finroll preset
+or ``"custom"``. Each failure is a one-line :class:`~finroll.errors.FinrollError` naming the key.
+The derived entries (poles, natural frequency, damping) are recomputed from the matrices, not read.
 """
 
 from __future__ import annotations

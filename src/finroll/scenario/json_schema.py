@@ -1,11 +1,11 @@
 """A JSON Schema of scenario files, generated from the same field specs that check them.
 
-Every key of a scenario file is a :func:`~finroll.scenario.schema.file_field` of a section
-dataclass, with its file unit, type, range and choices; :func:`scenario_json_schema` turns
-those into a JSON Schema (draft 2020-12), so an editor can complete and check a scenario
-file (TOML through a TOML language server such as Taplo, or the same data as JSON). The
-``[sea]`` table is one of its types, each with only its own keys. The schema is shipped as
-``finroll/scenarios/scenario.schema.json``; regenerate it with::
+Every key of a scenario file is a field of a section dataclass
+(:func:`~finroll.scenario.schema.keyed_fields`), with its file unit, type, range and choices;
+:func:`scenario_json_schema` turns those into a JSON Schema (draft 2020-12), so an editor can
+complete and check a scenario file (TOML through a TOML language server such as Taplo, or the same
+data as JSON). The ``[sea]`` table is one of its types, each with only its own keys. The schema is
+shipped as ``finroll/scenarios/scenario.schema.json``; regenerate it with::
 
     python -m finroll.scenario.json_schema --out src/finroll/scenarios/scenario.schema.json
 

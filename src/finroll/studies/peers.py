@@ -101,9 +101,9 @@ class DoMPC(ControllerBase):
         IPOPT's tolerance (1e-8, as ``nmpc-ipopt``).
     ipopt : {"default", "finroll"}
         ``"finroll"``: the IPOPT settings of ``nmpc-ipopt`` where do-mpc takes them
-        (:func:`finroll_ipopt_settings`): its warm-start and lean options and the expanded
-        (SX) NLP. Not transferable: ``nmpc-ipopt``'s Gauss-Newton Hessian (do-mpc's NLP has
-        its own variable layout; it keeps IPOPT's exact Hessian). Both use MUMPS.
+        (:func:`~finroll.studies.peers.finroll_ipopt_settings`): its warm-start and lean options and
+        the expanded (SX) NLP. Not transferable: ``nmpc-ipopt``'s Gauss-Newton Hessian (do-mpc's NLP
+        has its own variable layout; it keeps IPOPT's exact Hessian). Both use MUMPS.
     **options
         The MPC options (:class:`~finroll.controllers.mpc.problem.MPCOptions`).
     """

@@ -105,9 +105,10 @@ class SerialBackend:
         on_row: Callable[[dict[str, Any]], Any],
     ) -> None:
         """Be told before each run starts (``None``: the task's passive reference) and hand
-        each row on the moment it is made (then :meth:`results` yields no rows): a run that
-        crashes this process costs that run only (:meth:`~finroll.sweep.store.ResultStore.
-        set_in_flight`), and the rows before it are stored."""
+        each row on the moment it is made (then ``results()`` yields no rows): a run that
+        crashes this process costs that run only
+        (:meth:`~finroll.sweep.store.ResultStore.set_in_flight`), and the rows before it are
+        stored."""
         self._in_flight, self._on_row = in_flight, on_row
 
     def results(self, tasks: Sequence[Task]) -> Iterator[Outcome]:
