@@ -71,12 +71,19 @@ def _osqp(eps: float) -> dict[str, Any]:
     return {"eps_abs": eps, "eps_rel": eps}
 
 
+def _exact_osqp(eps: float) -> dict[str, Any]:
+    return {"solver": "osqp", "max_iter": 100_000, **_osqp(eps)}
+
+
 #: Controllers with a solver in the loop: (stopping tolerance of their default settings [-],
 #: the options that tighten it 10x and 100x). Every registered controller is either here or
 #: in ``NO_SOLVER``; a new one must be added to one of them.
 SOLVERS: dict[str, tuple[float, tuple[dict[str, Any], dict[str, Any]]]] = {
-    "mpc-qp": (1e-6, (_osqp(1e-7), _osqp(1e-8))),  # OSQP eps_abs = eps_rel
-    "nmpc-rti": (1e-4, (_osqp(1e-5), _osqp(1e-6))),  # OSQP on the RTI QP, polished
+    # DAQP (issue 24) ends on the exact minimiser of its active set (primal tolerance 1e-6 on
+    # the scaled rows): its answer is moved by solving the same QP on another path, the
+    # sparse QP with OSQP at 1e-8 and 1e-9
+    "mpc-qp": (1e-6, (_exact_osqp(1e-8), _exact_osqp(1e-9))),
+    "nmpc-rti": (1e-6, (_exact_osqp(1e-8), _exact_osqp(1e-9))),  # the RTI QP, condensed
     "nmpc-ipopt": (1e-8, ({"tol": 1e-9}, {"tol": 1e-10})),  # IPOPT tol
     "rmpc-lmi": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # Clarabel gap and feasibility
     "rmpc-offline": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # its offline sequence
@@ -183,17 +190,17 @@ def test_a_one_line_change_of_a_design_value_fails_the_lock(
         assert not _close(run.metrics[key], want, rtol), (key, run.metrics[key], want, rtol)
 
 
-def _lock(names: list[str] | None = None) -> dict[str, Any]:
-    """The lock's three sections (metrics, sensitivity, rtol) of every registered controller
-    or of ``names`` (with the passive reference run, and locked, too)."""
+def _write(only: list[str] | None = None) -> None:
+    """Write the lock; with ``only``, rewrite those controllers' entries and keep the rest."""
     from finroll.simulation.comparison import run_comparison
 
-    metrics = {
-        scenario: current_metrics(scenario, names=None if names is None else ["passive", *names])
-        for scenario in SCENARIOS
-    }
-    if names is not None:
-        metrics = {sc: {n: m[n] for n in names} for sc, m in metrics.items()}
+    if only:
+        metrics = {
+            scenario: {n: dict(r.metrics) for n, r in run_comparison(scenario, only).runs.items()}
+            for scenario in SCENARIOS
+        }
+    else:
+        metrics = {scenario: current_metrics(scenario) for scenario in SCENARIOS}
     sensitivity: dict[str, dict[str, dict[str, float]]] = {}
     for scenario in SCENARIOS:
         base = metrics[scenario]
@@ -221,7 +228,7 @@ def _lock(names: list[str] | None = None) -> dict[str, Any]:
         }
         for scenario in SCENARIOS
     }
-    return {
+    out = {
         "metrics": {
             scenario: {
                 name: {k: (v if math.isfinite(v) else None) for k, v in values.items()}
@@ -232,35 +239,32 @@ def _lock(names: list[str] | None = None) -> dict[str, Any]:
         "sensitivity": sensitivity,
         "rtol": rtol,
     }
-
-
-def _write() -> None:
-    GOLDEN.write_text(json.dumps(_lock(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    if only:  # the other controllers' entries as they were
+        kept = _golden()
+        for part, scenario in ((p, sc) for p in out for sc in SCENARIOS):
+            kept[part][scenario].update(out[part][scenario])
+        out = kept
+    GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"wrote {GOLDEN}")
 
 
 def _add() -> None:
-    """Lock the registered controllers the file does not hold yet; every entry it holds is
-    kept as it is (a new controller is locked without re-running, or touching, the others)."""
+    """Lock the registered controllers the file does not hold yet: ``_write`` of those names,
+    so every entry the file holds is kept as it is."""
     from finroll.controllers.registry import available
 
-    out = _golden()
-    new = [n for n, ok in available().items() if ok and n not in out["metrics"][SCENARIOS[0]]]
+    held = _golden()["metrics"][SCENARIOS[0]]
+    new = [n for n, ok in available().items() if ok and n not in held]
     if not new:
         print("nothing to add")
         return
-    added = _lock(new)
-    for section, by_scenario in added.items():
-        for scenario, entries in by_scenario.items():
-            out[section][scenario].update(entries)
-    GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    print(f"added {', '.join(new)} to {GOLDEN}")
+    _write(new)
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] == ["--write"]:
-        _write()
-    elif sys.argv[1:] == ["--add"]:
+    if sys.argv[1:] == ["--add"]:
         _add()
+    elif sys.argv[1:2] == ["--write"]:
+        _write(sys.argv[2:])
     else:
-        sys.exit("usage: python tests/test_behaviour_lock.py --write | --add")
+        sys.exit("usage: python tests/test_behaviour_lock.py --write [CONTROLLER ...] | --add")

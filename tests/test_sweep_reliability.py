@@ -20,7 +20,13 @@ import pytest
 from finroll.cli.sweep import main as sweep_main
 from finroll.controllers.base import StepResult
 from finroll.errors import FinrollError, ScenarioError
-from finroll.sweep import load_sweep_config, plan_runs, run_campaign, sweep_config_from_dict
+from finroll.sweep import (
+    load_sweep_config,
+    plan_runs,
+    read_results,
+    run_campaign,
+    sweep_config_from_dict,
+)
 from finroll.sweep.campaign import check_size
 from finroll.sweep.plan import count_runs
 from finroll.sweep.store import read_table
@@ -436,3 +442,216 @@ def test_on_dask_a_killed_task_is_split_and_only_the_poison_fails(tmp_path):
     rows = _by_controller(read_table(report.results))
     assert "KilledWorker" in rows[("segv", 12.0)]["error_message"]
     assert rows[("passive", 12.0)]["status"] == rows[("pid", 12.0)]["status"] == "ok"
+
+
+# Issue 19, item 5: killing the forkserver costs at most the runs in flight -----------------------
+def _children(pid: int) -> dict[int, str]:
+    """Child pid -> command line, from /proc (Linux)."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == pid:
+                out[int(entry.name)] = (
+                    (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                )
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_killing_the_forkserver_costs_at_most_the_runs_in_flight(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        '[campaign]\nname = "fk"\nbase = "ss5"\nduration_s = 60.0\ntransient_s = 10.0\n'
+        '[axes]\nseeds = [1, 2, 3, 4, 5, 6]\ncontrollers = ["passive", "pid", "lqr"]\n'
+    )
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    argv = [sys.executable, "-m", "finroll.cli.main", "sweep", str(cfg), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*argv, "--workers", "2", "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    killed = None
+    deadline = time.monotonic() + 300
+    while killed is None and time.monotonic() < deadline and proc.poll() is None:
+        journals = list((out / "runs").glob("_journal-*.jsonl")) if (out / "runs").is_dir() else []
+        if any(j.stat().st_size > 0 for j in journals):  # rows are coming: runs are in flight
+            server = [p for p, cmd in _children(proc.pid).items() if "forkserver" in cmd]
+            if server:
+                os.kill(server[0], signal.SIGKILL)
+                killed = server[0]
+        time.sleep(0.05)
+    _, stderr = proc.communicate(timeout=600)
+    assert killed is not None, "the campaign ended before its forkserver could be killed"
+    assert "Traceback" not in stderr and "internal error" not in stderr, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "the forkserver of the local pool died" in lines[0], stderr
+    assert proc.returncode == 0, (proc.returncode, stderr)
+    rows = read_table(
+        out / "results.parquet" if (out / "results.parquet").exists() else out / "results.csv"
+    )
+    assert len(rows) == 18 and len({r["key"] for r in rows}) == 18
+    assert {r["status"] for r in rows} == {"ok"}  # the runs in flight ran again
+    again = run_campaign(cfg, out, workers=0, progress=False)
+    assert again.ran == 0 and again.total == 18
+
+
+# Issue 19, item 13: with --workers 0 a run that crashes the process costs that run only -----------
+def _sweep_cli(cfg: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT / "tests")])}
+    return subprocess.run(
+        [sys.executable, "-m", "finroll.cli.main", "sweep", str(cfg), "--out", str(out), *extra],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+
+
+def test_with_workers_0_a_segfaulting_run_costs_only_its_run(tmp_path):
+    cfg = _config(tmp_path, {"segv": {"how": "segv"}})
+    out = tmp_path / "out"
+    first = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")
+    assert first.returncode == -signal.SIGSEGV  # in this process: the crash takes it down
+    stored = {r["controller"]: r for r in read_results(out)}
+    assert set(stored) == {"passive"} and stored["passive"]["status"] == "ok"  # kept
+    second = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 1 and len(lines) == 1, second.stderr  # one failed run
+    assert "was running in the campaign process when it died" in lines[0]
+    rows = {r["controller"]: r for r in read_results(out)}
+    assert rows["segv"]["status"] == "failed"
+    assert (
+        "WorkerDiedError: the campaign process died while running this run"
+        in (rows["segv"]["error_message"])
+    )
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"
+    assert rows["passive"]["worker"] == stored["passive"]["worker"]  # not run again
+    third = _sweep_cli(cfg, out, "--workers", "0", "--no-progress")  # settled: no crash again
+    assert third.returncode == 1 and "Traceback" not in third.stderr and not third.stderr.strip()
+
+
+# Issue 19, item 13: the Dask backend enforces --run-timeout in a remote worker -------------------
+def test_on_dask_the_run_timeout_stops_a_sleeping_and_a_stuck_run(tmp_path):
+    pytest.importorskip("dask")
+    distributed = pytest.importorskip("distributed")
+    cfg = _config(tmp_path, {"sleepy": {"how": "sleep"}, "stuck": {"how": "stuck"}})
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        start = time.monotonic()
+        report = run_campaign(
+            cfg, tmp_path / "out", client=client, progress=False, run_timeout=20.0
+        )
+        took = time.monotonic() - start
+    rows = _by_controller(read_table(report.results))
+    assert report.backend == "dask" and report.ran == 4 and report.failed == 2
+    for label in ("sleepy", "stuck"):  # a remote worker: its child interpreter was stopped
+        message = rows[(label, 18.0)]["error_message"]
+        assert "RunTimeoutError: the run took longer than 20 s" in message, message
+    assert rows[("passive", 18.0)]["status"] == rows[("pid", 18.0)]["status"] == "ok"
+    assert rows[("pid", 18.0)]["rms_roll_ss_deg"] > 0
+    assert took < 300  # not two hours of sleep
+
+
+def test_an_alarm_inside_a_shielded_block_is_raised_when_the_block_ends():
+    from finroll.sweep.timelimit import RunTimeoutError, TimeLimit
+
+    with TimeLimit(0.05) as limit:
+        limit.restart()
+        with pytest.raises(RunTimeoutError, match=r"longer than 0\.05 s"):
+            with limit.shielded():
+                time.sleep(0.3)  # the alarm comes in here: held, not raised inside
+                reached_the_end_of_the_block = True
+        assert reached_the_end_of_the_block and limit.fired
+        limit.restart()
+        assert not limit.fired  # a restart forgets it
+
+
+def test_an_isolated_task_kills_the_child_of_a_run_past_its_limit(tmp_path):
+    """:func:`finroll.sweep.isolated.run_isolated`, in this process (what a Dask worker runs)."""
+    from finroll.sweep.isolated import run_isolated
+    from finroll.sweep.plan import group_tasks
+
+    cfg = load_sweep_config(_config(tmp_path, {"sleepy": {"how": "sleep"}}))
+    (task,) = group_tasks(plan_runs(cfg))
+    rows = {r["controller"]: r for r in run_isolated(task, 20.0)}
+    assert set(rows) == {"passive", "sleepy", "pid"}
+    assert "RunTimeoutError: the run took longer than 20 s" in rows["sleepy"]["error_message"]
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"
+    assert rows["pid"]["worker"] != rows["passive"]["worker"]  # a fresh child after the kill
+
+
+def test_an_isolated_child_never_started_closes_nothing_when_dropped(monkeypatch):
+    import gc
+    from multiprocessing import Pipe
+
+    from finroll.sweep.isolated import ChildContext
+    from finroll.sweep.pool import serve
+
+    raised: list[object] = []
+    monkeypatch.setattr(sys, "unraisablehook", raised.append)
+    here, there = Pipe()
+    child = ChildContext().Process(target=serve, args=(there, os.getpid()), name="x", daemon=True)
+    assert child.pid is None and child.exitcode is None and not child.is_alive()
+    child.join(0.01)
+    child.kill()  # nothing to kill: no error
+    del child
+    gc.collect()
+    assert not raised
+    os.fstat(0), os.fstat(1), os.fstat(2)  # no descriptor of this process was closed
+    here.close()
+    there.close()
+
+
+def test_an_isolated_child_lives_says_ready_and_ends_like_a_process():
+    from multiprocessing import Pipe
+    from multiprocessing.connection import wait
+
+    from finroll.sweep.isolated import ChildContext
+    from finroll.sweep.pool import serve
+
+    here, there = Pipe()
+    child = ChildContext().Process(target=serve, args=(there, os.getpid()), name="x", daemon=True)
+    child.start()
+    there.close()
+    assert here.poll(120) and here.recv() == ("ready",)  # the interpreter is up
+    assert child.is_alive() and isinstance(child.pid, int) and child.exitcode is None
+    child.join(0.01)  # still running: nothing closed
+    assert child.is_alive() and child.sentinel >= 0 and not wait([child.sentinel], 0.01)
+    here.send(None)  # the pool's "stop"
+    assert wait([child.sentinel], 60)  # readable once it has exited
+    child.join(60)
+    assert not child.is_alive() and child.exitcode == 0 and child.sentinel == -1
+    here.close()
+    crashed = ChildContext().Process(
+        target=serve, args=(Pipe()[1], os.getpid()), name="y", daemon=True
+    )
+    crashed.start()
+    crashed.kill()
+    crashed.join(60)
+    assert crashed.exitcode == -signal.SIGKILL and not crashed.is_alive()
+
+
+def test_an_isolated_task_whose_run_kills_its_child_fails_that_run_only(tmp_path):
+    from finroll.sweep.isolated import run_isolated
+    from finroll.sweep.plan import group_tasks
+
+    cfg = load_sweep_config(_config(tmp_path, {"segv": {"how": "segv"}}))
+    (task,) = group_tasks(plan_runs(cfg))
+    rows = {r["controller"]: r for r in run_isolated(task, 120.0)}
+    message = rows["segv"]["error_message"]
+    assert "WorkerDiedError" in message and "SIGSEGV" in message and "2 times" in message
+    assert rows["passive"]["status"] == rows["pid"]["status"] == "ok"

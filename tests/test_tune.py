@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import shlex
 import tomllib
 
 import numpy as np
@@ -123,7 +124,11 @@ def paper_tune(tmp_path_factory):
 def test_tune_json_layout_and_strict(paper_tune):
     out, _ = paper_tune
     data = json.loads((out.parent / "fronts.json").read_text())
-    assert set(data) == {"scenario", "authority_bound_pct", "controllers"}
+    assert set(data) == {"scenario", "authority_bound_pct", "controllers", "provenance"}
+    prov = data["provenance"]  # issue 25 item 5: version, command, seeds, chosen options
+    assert prov["command"].startswith("finroll tune ") and prov["finroll_version"]
+    assert prov["seeds"] == {"training": [1, 2, 3], "held_out": [11, 12, 13]}
+    assert set(prov["controllers"]) == {"mpc-qp", "pid"}
     assert data["scenario"] == "paper" and data["authority_bound_pct"] == pytest.approx(
         26.79, abs=0.01
     )
@@ -173,10 +178,14 @@ def test_tuned_toml_holds_the_best_points_options(paper_tune):
 
 def test_resume_reuses_every_row(paper_tune, capsys):
     out, args = paper_tune
-    before = (out / "tune.json").read_text()
+    before = json.loads((out / "tune.json").read_text())
     assert main(args) == 0
     assert "0 runs now, 6 reused" in capsys.readouterr().err
-    assert (out / "tune.json").read_text() == before
+    after = json.loads((out / "tune.json").read_text())
+    # the same numbers; the provenance names the new command line (this one has no --json)
+    assert after.pop("provenance")["command"] == shlex.join(["finroll", *args])
+    before.pop("provenance")
+    assert after == before
 
 
 def test_budget_picks_the_best_point_within_it(tmp_path, paper_tune):
@@ -238,3 +247,236 @@ def test_task_runs_splits_a_point_over_work_units():
     assert [len(t.runs) for t in split] == [2, 1]
     assert [k for t in split for k in t.keys] == list(whole.keys)
     assert {t.point for t in split} == {whole.point}
+
+
+# Issue 19, item 3: seed ranges are counted, never listed, before the run cap --------------------
+def test_a_seed_range_of_billions_costs_nothing_to_parse():
+    import tracemalloc
+
+    from finroll.cli.tune import seed_list
+
+    tracemalloc.start()
+    seeds = seed_list("1-3000000000,3000000005")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert len(seeds) == 3_000_000_001 and peak < 100_000  # bytes: ranges, not a list
+    assert seeds[0] == 1 and seeds[-1] == 3_000_000_005 and seeds[2_999_999_999] == 3_000_000_000
+    assert list(seed_list("4,1-3")) == [4, 1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    ("text", "seed"),
+    [("1-5,5", 5), ("5,1-5", 5), ("1-5,1", 1), ("1-10,20-30,3-4", 3), ("7,7", 7), ("0-0,0", 0)],
+)
+def test_a_seed_given_twice_is_named_wherever_it_is(text, seed):
+    import argparse
+
+    from finroll.cli.tune import seed_list
+
+    with pytest.raises(argparse.ArgumentTypeError, match=f"seed {seed} appears twice"):
+        seed_list(text)
+
+
+@pytest.mark.parametrize(
+    ("train", "held", "common"),
+    [
+        ((1, 2, 3), (3, 4), [3]),
+        ((1, 2, 3), (0, 1), [1]),
+        ((5,), (5,), [5]),
+        ((1, 9), (9, 1), [1, 9]),
+    ],
+)
+def test_held_out_seeds_overlapping_in_a_single_seed_are_refused(tmp_path, train, held, common):
+    from finroll.errors import FinrollError
+
+    spec = TuneSpec("ss6", ("lqr",), seeds=train, held_out_seeds=held, points=2)
+    shown = ", ".join(map(str, common))
+    with pytest.raises(FinrollError, match=rf"{len(common)} seed\(s\) also in --seeds \({shown}\)"):
+        run_tune(spec, tmp_path / "o", workers=0, progress=False)
+    assert not (tmp_path / "o" / "train").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "seeds", "flag"),
+    [
+        (["--seeds", "1-3000000000"], 3_000_000_000, "--seeds"),
+        (["--seeds", "1-30000000"], 30_000_000, "--seeds"),
+        (["--held-out-seeds", "20-9000019"], 9_000_000, "--held-out-seeds"),
+        (["--seeds", "1-60000", "--points", "2"], 60_000, "--seeds"),
+    ],
+)
+def test_the_run_cap_counts_knob_points_and_names_tune_flags(
+    tmp_path, capsys, monkeypatch, extra, seeds, flag
+):
+    import finroll.studies.tuning.tune as tune
+
+    def planned(*args, **kwargs):
+        raise AssertionError("a campaign was built before the cap was checked")
+
+    monkeypatch.setattr(tune, "sweep_config_from_dict", planned)
+    args = ["tune", "--scenario", "ss6", "--controllers", "lqr,pid", "--out", str(tmp_path / "o")]
+    assert main([*args, *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    thin = int(extra[-1]) if "--points" in extra else None
+    points = sum(len(KNOBS[n].grid(True, thin)) for n in ("lqr", "pid"))  # the grids' own size
+    runs = f"{points * seeds:,} training" if flag == "--seeds" else f"up to {points * seeds:,}"
+    needle = f"{flag}: {runs} "
+    assert (
+        len(err) == 1 and needle in err[0] and f"({points} knob points x {seeds:,} seeds)" in err[0]
+    )
+    assert "--max-runs" not in err[0] and "controllers" not in err[0]  # flags tune has
+    assert "--points" in err[0] and "--seeds" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+# Issue 19, item 6: what the tune module's mutants changed unseen --------------------------------
+@pytest.mark.parametrize("status", ["capsized", "diverged", "failed"])
+def test_a_point_with_a_capsized_or_diverged_run_is_no_front_point(status):
+    ok = {k: 1.0 for k in FRONT_KEYS - {"params"}}
+    rows = [
+        {"controller": "lqr@rho=1", "status": "ok", **ok},
+        {"controller": "lqr@rho=1", "status": status, **{k: float("nan") for k in ok}},
+        {"controller": "lqr@rho=10", "status": "ok", **ok},
+    ]
+    failed: list[str] = []
+    assert list(_points(rows, failed)) == ["lqr@rho=10"]
+    assert failed == [f"lqr@rho=1: 1 of 2 runs not ok ({status})"]
+
+
+def test_the_spreads_are_sample_standard_deviations():
+    import statistics
+
+    from finroll.studies.tuning.fronts import FRONT_METRICS, summarize_point
+
+    rr, fin = [10.0, 12.0, 17.0, 13.0], [2.0, 2.5, 3.5, 3.0]
+    rows = [
+        {**{k: 0.5 for k in FRONT_METRICS}, "roll_reduction_pct": a, "rms_fin_deg": b}
+        for a, b in zip(rr, fin, strict=True)
+    ]
+    point = summarize_point(rows)
+    assert point["roll_reduction_std_pct"] == pytest.approx(statistics.stdev(rr), rel=1e-12)
+    assert point["rms_fin_std_deg"] == pytest.approx(statistics.stdev(fin), rel=1e-12)
+    assert point["roll_reduction_pct"] == pytest.approx(statistics.fmean(rr), rel=1e-12)
+    assert point["seeds"] == 4
+    one = summarize_point(rows[:1])
+    assert one["roll_reduction_std_pct"] == 0.0 and one["rms_fin_std_deg"] == 0.0  # not NaN
+
+
+# Issue 19, item 8: an unreachable budget is said (exit 1), no tuned.toml that --weights rejects
+def test_an_unreachable_budget_exits_1_and_writes_no_unreadable_tuned_toml(paper_tune, capsys):
+    from finroll.tuned import load_tuned
+
+    out, args = paper_tune
+    capsys.readouterr()
+    assert main([*args, "--budget-rms-fin-deg", "1e-6"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    over = [line for line in err if "over the budget" in line]
+    assert len(over) == 2 and all("no point of its front within" in line for line in over), err
+    assert not (out / "tuned.toml").exists()  # never a file that --weights would reject
+    data = json.loads((out / "tune.json").read_text())
+    assert all(e["at_budget"] is None for e in data["controllers"].values())
+    # within reach again: tuned.toml is back, and --weights reads it
+    assert main(args) == 0
+    assert set(load_tuned(out / "tuned.toml")) == {"mpc-qp", "pid"}
+
+
+def test_a_budget_only_one_controller_meets_leaves_the_other_out(paper_tune, capsys):
+    from finroll.tuned import load_tuned
+
+    out, args = paper_tune
+    data = json.loads((out / "tune.json").read_text())
+    least = {n: min(p["rms_fin_deg"] for p in e["front"]) for n, e in data["controllers"].items()}
+    low, high = sorted(least, key=least.get)
+    if least[low] == least[high]:
+        pytest.skip("both fronts start at the same RMS fin angle")
+    budget = (least[low] + least[high]) / 2
+    capsys.readouterr()
+    assert main([*args, "--budget-rms-fin-deg", f"{budget}"]) == 1
+    err = capsys.readouterr().err
+    assert f"over the budget: {high}: no point" in err and f"{low}:" not in err.split("over")[-1]
+    assert set(load_tuned(out / "tuned.toml")) == {low}
+    assert main(args) == 0  # as it was for the other tests
+
+
+# Issue 19, item 6: the fronts module's survivors: ties, boundaries, two seeds ------------------
+def test_pareto_front_at_ties_keeps_one_point_per_fin_and_strictly_rising_rr():
+    # saturated knob values give identical runs: equal RMS fin and equal roll reduction
+    assert pareto_front([_pt(2, 7), _pt(2, 7), _pt(1, 3)]) == [_pt(1, 3), _pt(2, 7)]
+    # at the same RMS fin the better roll reduction is kept, whatever the order given
+    assert pareto_front([_pt(2, 5), _pt(2, 7)]) == [_pt(2, 7)]
+    assert pareto_front([_pt(2, 7), _pt(2, 5)]) == [_pt(2, 7)]
+    # the same roll reduction for more fin is dominated (the documented strict rise)
+    assert pareto_front([_pt(1, 5), _pt(2, 5), _pt(3, 6)]) == [_pt(1, 5), _pt(3, 6)]
+
+
+def test_a_budget_and_an_effort_on_the_boundary_are_within():
+    front = [_pt(1.0, 4.0), _pt(3.0, 10.0)]
+    assert budget_point(front, 3.0) == _pt(3.0, 10.0)  # "within" the budget includes it
+    assert at_effort(front, 1.0) == pytest.approx(4.0)  # the front's own end points
+    assert at_effort(front, 3.0) == pytest.approx(10.0)
+    assert at_effort([_pt(2.0, 6.0)], 2.0) == pytest.approx(6.0)  # one point: its own fin
+
+
+def test_the_spread_of_two_seeds_is_their_sample_standard_deviation():
+    import statistics
+
+    from finroll.studies.tuning.fronts import FRONT_METRICS, summarize_point
+
+    rows = [
+        {**dict.fromkeys(FRONT_METRICS, 0.5), "roll_reduction_pct": a, "rms_fin_deg": b}
+        for a, b in ((10.0, 2.0), (14.0, 3.0))
+    ]
+    point = summarize_point(rows)
+    assert point["roll_reduction_std_pct"] == pytest.approx(statistics.stdev([10.0, 14.0]))
+    assert point["rms_fin_std_deg"] == pytest.approx(statistics.stdev([2.0, 3.0]))
+
+
+# The per-seed reading of a front (issue 21's paired differences), against np.interp seed by seed
+def _seeded_front() -> list[dict]:
+    per_seed = [{1: 4.0, 2: 6.0}, {1: 9.0, 2: 13.0}, {1: 15.0, 2: 16.0}]
+    return [
+        {
+            "rms_fin_deg": fin,
+            "roll_reduction_pct": (s[1] + s[2]) / 2,
+            "per_seed": {k: {"roll_reduction_pct": v, "rms_fin_deg": fin} for k, v in s.items()},
+        }
+        for fin, s in zip((2.0, 5.0, 9.0), per_seed, strict=True)
+    ]
+
+
+@pytest.mark.parametrize("x", [2.0, 2.5, 5.0, 6.0, 8.999, 9.0])
+def test_seeds_at_effort_interpolates_each_seed_like_np_interp(x) -> None:
+    from finroll.studies.tuning.fronts import at_effort, seeds_at_effort
+
+    front = _seeded_front()
+    fin = [p["rms_fin_deg"] for p in front]
+    got = seeds_at_effort(front, x)
+    assert got is not None and set(got) == {1, 2}
+    for seed in (1, 2):
+        want = np.interp(x, fin, [p["per_seed"][seed]["roll_reduction_pct"] for p in front])
+        assert got[seed] == pytest.approx(want, rel=1e-12)
+    assert np.mean(list(got.values())) == pytest.approx(at_effort(front, x), rel=1e-12)
+
+
+def test_seeds_at_effort_answers_nothing_it_cannot_read() -> None:
+    from finroll.studies.tuning.fronts import seeds_at_effort
+
+    front = _seeded_front()
+    assert seeds_at_effort(front, 1.999) is None and seeds_at_effort(front, 9.001) is None
+    assert seeds_at_effort([], 5.0) is None
+    assert seeds_at_effort([{k: v for k, v in front[0].items() if k != "per_seed"}], 2.0) is None
+    other = [front[0], {**front[1], "per_seed": {1: front[1]["per_seed"][1]}}]
+    assert seeds_at_effort(other, 3.0) is None  # the two points hold different seeds
+    assert seeds_at_effort(front, 3.0, key="rms_roll_reduction_pct") is None  # key absent
+    one = seeds_at_effort(front[:1], 2.0)  # a front of one point, read at its own fin angle
+    assert one == {1: 4.0, 2: 6.0}
+
+
+def test_dominating_is_the_best_front_point_at_no_more_fin() -> None:
+    from finroll.studies.tuning.fronts import dominating
+
+    front = _seeded_front()
+    assert dominating(front, {"rms_fin_deg": 5.0})["rms_fin_deg"] == 5.0  # equal fin counts
+    assert dominating(front, {"rms_fin_deg": 8.9})["rms_fin_deg"] == 5.0
+    assert dominating(front, {"rms_fin_deg": 4.9})["rms_fin_deg"] == 2.0
+    assert dominating(front, {"rms_fin_deg": 1.9}) is None

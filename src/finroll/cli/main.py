@@ -28,6 +28,7 @@ from finroll.cli.checks import (
     one_line,
     positive_int,
     weights_option,
+    workers_option,
 )
 from finroll.cli.compare import (
     add_compare_command,
@@ -36,8 +37,10 @@ from finroll.cli.compare import (
     prepare_variants,
 )
 from finroll.cli.estimators import add_estimators_command, prepare_scenario
+from finroll.cli.export import add_export_command
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
+from finroll.cli.paper import add_consistency_command, add_reproduce_command
 from finroll.cli.robustness import add_robustness_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
@@ -63,20 +66,6 @@ def _say(command: str, lines: Sequence[str]) -> None:
         print(f"finroll {command}: {one_line(line)}", file=sys.stderr)
 
 
-def cmd_consistency(args: argparse.Namespace) -> int:
-    """Print the paper's contradictions with the numbers finroll computes."""
-    from finroll.paper.consistency import consistency_report, format_report
-
-    if args.json:
-        check_output_file(args.json, "--json")
-    findings = consistency_report()
-    if args.json:
-        _write_json([f.__dict__ for f in findings], args.json)
-    else:
-        print(format_report(findings))
-    return 0
-
-
 def cmd_controllers(args: argparse.Namespace) -> int:
     """List the registered controllers (usable here or not), or one controller's options."""
     from finroll.controllers.registry import REGISTRY, describe
@@ -96,7 +85,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time every controller interleaved in one process; print the table and the targets."""
     from finroll.cli.bench_print import print_table, print_targets
-    from finroll.studies.bench import check_targets, naive_factory, run_bench, time_passive_hour
+    from finroll.studies import bench
 
     names = args.controllers
     prepare_scenario(args.scenario, names or [])
@@ -107,8 +96,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from finroll.cli.peers import cmd_peers
 
         return cmd_peers(args, table, _write_json)
-    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": naive_factory}
-    results = run_bench(
+    extra = {} if names and "rmpc-lmi" not in names else {"rmpc-naive": bench.naive_factory}
+    extra.update(bench.floor_factories(names or ["mpc-qp", "nmpc-rti"]))
+    results = bench.run_bench(
         names,
         args.scenario,
         extra=extra,
@@ -116,7 +106,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),
     )
     rows = [r.row() for r in results.values()]
-    targets = check_targets(results, time_passive_hour())
+    targets = bench.check_targets(results, bench.time_passive_hour())
     print_table(rows, table)
     print_targets(targets, table)
     if args.json:
@@ -128,24 +118,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
             },
             args.json,
         )
-    return 0
-
-
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    """Reproduce the paper on three plants and write the explained report."""
-    import time
-
-    from finroll.progress import StageBar
-    from finroll.report.reproduce import write_reproduction
-    from finroll.studies.reproduce import STAGES, reproduce
-
-    check_output_dir(args.out)
-    start = time.perf_counter()
-    with StageBar(STAGES, "reproduce") as stage:
-        rep = reproduce(progress=stage)
-    written = write_reproduction(rep, args.out)
-    took = time.perf_counter() - start
-    print(f"wrote {len(written)} files to {args.out}/ in {took:.0f} s (open report.html)")
     return 0
 
 
@@ -164,7 +136,11 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
             for v in variants
         ]
     names = [v.name for v in variants]
-    options = run_options(args.weights, names)
+    options = run_options(args.weights, names, allow_code=args.allow_code)
+    from finroll.controllers.registry import check_run_options
+
+    given = {v.name: {**options.get(v.name, {}), **v.options_dict} for v in variants}
+    check_run_options(given, {v.name: v.controller for v in variants})  # before the folder
     check_output_dir(args.out)
     from finroll.studies.cost import studies_cost
 
@@ -175,9 +151,8 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
         args.out,
         variants,
         options=options,
-        seeds=args.seeds,
-        duration=args.duration,
-        samples=args.samples,
+        **kw,
+        run_cost=cost.per_s,
         studies=args.studies,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -216,9 +191,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"finroll {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("consistency", help="compute the paper's contradictions")
-    p.add_argument("--json", metavar="FILE", help="write the findings as JSON ('-': stdout)")
-    p.set_defaults(func=cmd_consistency)
+    add_consistency_command(sub, _write_json)
 
     add_linearize_command(sub)
     add_manoeuvre_command(sub)
@@ -229,9 +202,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_run_command(sub, _write_json)
 
-    p = sub.add_parser("reproduce", help="reproduce the paper, as printed and consistently")
-    p.add_argument("--out", default="reproduce-report", metavar="DIR", help="output folder")
-    p.set_defaults(func=cmd_reproduce)
+    add_reproduce_command(sub)
 
     p = sub.add_parser("bench", help="per-step cost of controllers, interleaved, with targets")
     p.add_argument(
@@ -264,10 +235,10 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="comma-separated subset of at-sea,robustness,sizing (default: all)",
     )
-    p.add_argument("--seeds", type=int, default=5, help="wave seeds per sea state (>= 1)")
+    p.add_argument("--seeds", type=positive_int, default=5, help="wave seeds per sea state (>= 1)")
     p.add_argument("--duration", type=float, default=1800.0, help="simulated time per run [s]")
-    p.add_argument("--samples", type=int, default=12, help="truth plants, nominal first")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    p.add_argument("--samples", type=positive_int, default=12, help="truth plants, nominal first")
+    workers_option(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     weights_option(p)
@@ -279,6 +250,7 @@ def _parser() -> argparse.ArgumentParser:
     add_sweep_command(sub)
     add_tune_command(sub)
     add_robustness_command(sub)
+    add_export_command(sub)
 
     add_compare_command(sub)
     add_estimators_command(sub)  # also --estimator on run, compare and at-sea
@@ -293,6 +265,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, or a usage error already printed in one line
         return exc.code if isinstance(exc.code, int) else 2
+    from finroll.provenance import set_command
+
+    set_command(list(sys.argv[1:] if argv is None else argv))  # recorded in every output
     try:
         return int(args.func(args) or 0)
     except (FinrollError, FileNotFoundError) as exc:

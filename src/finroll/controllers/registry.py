@@ -12,16 +12,22 @@ too), and :func:`spec` accepts any ``"package.module:Class"`` (docs/writing-a-co
 
 from __future__ import annotations
 
+import ast
 import importlib
+import importlib.machinery
 import importlib.metadata
 import importlib.util
 import inspect
+import os
 import textwrap
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from finroll.controllers.base import Controller, ControlProblem
+from finroll.controllers.plugin_options import check_option_names, constructor_options
+from finroll.controllers.robust_specs import ROBUST_SPECS
 from finroll.errors import FinrollError, UnknownNameError
 
 __all__ = [
@@ -29,16 +35,21 @@ __all__ = [
     "REGISTRY",
     "ControllerSpec",
     "available",
+    "check_run_options",
     "describe",
     "load_class",
     "load_plugins",
+    "loadable",
     "make_controller",
     "register",
     "spec",
+    "static_docstring",
 ]
 
 #: The entry-point group in which installed packages declare their controllers.
 ENTRY_POINT_GROUP = "finroll.controllers"
+#: ``exported:DIR`` names the C library that ``finroll export`` wrote into DIR.
+_EXPORTED = "exported:"
 
 
 @dataclass(frozen=True)
@@ -70,19 +81,69 @@ class ControllerSpec:
         return [m for m in self.requires if importlib.util.find_spec(m) is None]
 
     def load(self) -> type:
-        """Import and return the controller class (what importing raises is passed on)."""
+        """Import and return the controller class.
+
+        Raises
+        ------
+        FinrollError
+            In one line, whatever importing it raised: an exception, or a ``SystemExit``
+            of a plugin that calls ``sys.exit`` when imported (it would end finroll).
+        """
         module, _, attr = self.entry_point.partition(":")
-        return getattr(importlib.import_module(module), attr)
+        try:
+            return getattr(importlib.import_module(module), attr)
+        except (Exception, SystemExit) as exc:  # importing runs the module's code
+            source = f" of the installed package {self.plugin}" if self.plugin else ""
+            raise FinrollError(
+                f"controller {self.name!r}{source} ({self.entry_point}) cannot be imported: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
 
     def headline(self) -> str:
-        """The summary; for a plugin without one, its class's first docstring line."""
+        """The summary; for a plugin without one, its class's first docstring line.
+
+        The plugin's docstring is read from its source, never imported: a plugin that exits
+        or crashes the interpreter when imported cannot take the listing down.
+        """
         if self.summary:
             return self.summary
-        try:
-            doc = inspect.getdoc(self.load()) or ""
-        except Exception as exc:  # a plugin that does not import: say so, list the others
-            return f"not usable: {type(exc).__name__}: {exc}"
-        return (doc.splitlines() or [self.entry_point])[0]
+        doc = static_docstring(self.entry_point)
+        return (doc.splitlines() or [""])[0] if doc else f"(no docstring: {self.entry_point})"
+
+
+#: Largest plugin source file read for its docstring [bytes].
+_MAX_SOURCE_BYTES = 2_000_000
+
+
+def static_docstring(entry_point: str) -> str | None:
+    """The docstring of the class ``"package.module:Class"`` read from its source file.
+
+    The module is found as the import system would find it (``importlib.machinery.PathFinder``,
+    package by package) but nothing is executed: no package ``__init__``, no module body. None when
+    the source cannot be found or parsed, or has no such class.
+    """
+    module, _, attr = entry_point.partition(":")
+    locations: list[str] | None = None
+    found = None
+    parts = module.split(".")
+    try:
+        for i in range(len(parts)):
+            name = ".".join(parts[: i + 1])
+            found = importlib.machinery.PathFinder.find_spec(name, locations)
+            if found is None:
+                return None
+            locations = list(found.submodule_search_locations or [])
+        origin = found.origin if found is not None else None
+        if not origin or not origin.endswith(".py") or os.path.getsize(origin) > _MAX_SOURCE_BYTES:
+            return None
+        with open(origin, "rb") as fh:
+            tree = ast.parse(fh.read())
+    except (Exception, RecursionError):  # an unreadable or unparsable file: no docstring
+        return None
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == attr:
+            return ast.get_docstring(node)
+    return None
 
 
 def load_class(entry_point: str) -> type:
@@ -135,6 +196,8 @@ def spec(name: str) -> ControllerSpec:
     FinrollError
         A ``module:Class`` that does not name an importable controller class.
     """
+    if name.startswith(_EXPORTED):  # exported:DIR, a folder written by finroll export
+        return ControllerSpec(name, "finroll.controllers.exported:ExportedController", "")
     if ":" in name:
         load_class(name)  # a bad entry point fails now, in one line
         return ControllerSpec(name, name, "")
@@ -142,6 +205,23 @@ def spec(name: str) -> ControllerSpec:
         return REGISTRY[name]
     except KeyError:
         raise UnknownNameError("controller", name, REGISTRY) from None
+
+
+def loadable(name: str) -> ControllerSpec:
+    """:func:`spec`, and its class imported where its required modules are installed.
+
+    What a command calls for each controller it was given before it simulates anything: a
+    plugin that raises or exits when imported is then a one-line usage error.
+
+    Raises
+    ------
+    UnknownNameError, FinrollError
+        As :func:`spec`, and :meth:`ControllerSpec.load`.
+    """
+    found = spec(name)
+    if not found.missing():
+        found.load()
+    return found
 
 
 def load_plugins() -> list[str]:
@@ -182,8 +262,9 @@ def make_controller(
     Parameters
     ----------
     name_or_class : str or type
-        A registered name (see ``finroll controllers``), a ``"package.module:Class"``, or a
-        class taking ``(problem, **options)``.
+        A registered name (see ``finroll controllers``), a ``"package.module:Class"``, an
+        ``"exported:DIR"`` (a folder written and built by ``finroll export``), or a class
+        taking ``(problem, **options)``.
     problem : ControlProblem
         What the controller may know.
     **options
@@ -197,6 +278,8 @@ def make_controller(
                 f"controller {s.name!r} needs {', '.join(missing)}; install them to use it"
             )
         cls = s.load()
+        if name_or_class.startswith(_EXPORTED):
+            return cls(problem, folder=name_or_class[len(_EXPORTED) :], **options)
     else:
         cls = name_or_class
     return cls(problem, **options)
@@ -218,16 +301,34 @@ def describe(name: str, width: int = 79) -> str:
     if missing:
         lines.append(f"  not usable here: install {', '.join(missing)} to see its options")
         return "\n".join(lines)
-    options = getattr(s.load(), "Options", None)
-    infos = options.describe() if options is not None else []
-    lines.append("options:" if infos else "options: none")
+    infos, takes_more = constructor_options(s.load())  # Options class, else the signature
+    lines.append("options:" if infos else "options: none" if not takes_more else "options:")
     indent = " " * 6
     for info in infos:
         unit = f"  [{info.unit}]" if info.unit else ""
         lines.append(f"  {info.name} = {info.default}{unit}")
         text = f"{info.doc} Allowed: {info.allowed}." if info.allowed else info.doc
         lines += textwrap.wrap(text, width, initial_indent=indent, subsequent_indent=indent)
+    if takes_more:
+        lines.append("  ... and any other keyword (**options): not checked before a run")
     return "\n".join(lines)
+
+
+def check_run_options(options: Mapping[str, Mapping[str, Any]], classes: Mapping[str, Any]) -> None:
+    """Refuse misspelt options before anything runs
+    (:func:`~finroll.controllers.plugin_options.check_option_names`): ``options`` by run
+    label, ``classes`` each run's registry name, ``module:Class`` or class by label. A
+    controller whose required modules are missing is left to its build (which says so)."""
+    for label, given in options.items():
+        if not given or label not in classes:
+            continue
+        target = classes[label]
+        if isinstance(target, str):
+            found = spec(target)
+            if found.missing():
+                continue
+            target = found.load()
+        check_option_names(label, target, given)
 
 
 _BUILTIN = (
@@ -261,17 +362,10 @@ _BUILTIN = (
         ("cvxpy", "clarabel"),
     ),
     ControllerSpec(
-        "rmpc-sat",
-        "finroll.controllers.lmi.saturation:SaturatedRobustMPC",
-        "saturation-aware LMI robust MPC: invariant ellipsoid of the saturated feedback, "
-        "auxiliary gain, per step (cvxpy + Clarabel)",
-        ("cvxpy", "clarabel"),
-    ),
-    ControllerSpec(
         "mpc-qp",
         "finroll.controllers.mpc.linear:LinearMPC",
-        "linear MPC on the discrete linearisation, one QP per step (OSQP)",
-        ("osqp",),
+        "linear MPC on the discrete linearisation, one condensed QP per step (DAQP; or OSQP)",
+        ("daqp", "osqp"),
     ),
     ControllerSpec(
         "nmpc-ipopt",
@@ -280,26 +374,12 @@ _BUILTIN = (
         ("casadi",),
     ),
     ControllerSpec(
-        "mpc-multistage",
-        "finroll.controllers.mpc.multistage:MultistageMPC",
-        "multi-stage robust MPC: one horizon per plant of a parameter set, a shared first "
-        "move (CasADi + IPOPT)",
-        ("casadi",),
-    ),
-    ControllerSpec(
-        "mpc-tube",
-        "finroll.controllers.mpc.tube:TubeMPC",
-        "tube MPC: the nominal linear MPC with its bounds tightened by the error set of a "
-        "parameter set (CasADi + IPOPT)",
-        ("casadi",),
-    ),
-    ControllerSpec(
         "nmpc-rti",
         "finroll.controllers.mpc.nmpc_rti:RealTimeIterationMPC",
-        "nonlinear MPC by real-time iteration: one SQP step per sample (OSQP)",
-        ("casadi", "osqp"),
+        "nonlinear MPC by real-time iteration: one SQP step per sample (DAQP; or OSQP)",
+        ("casadi", "daqp", "osqp"),
     ),
 )
-for _spec in _BUILTIN:
+for _spec in (*_BUILTIN, *(ControllerSpec(*fields) for fields in ROBUST_SPECS)):
     register(_spec)
 load_plugins()

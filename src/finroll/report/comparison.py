@@ -3,7 +3,10 @@
 ``write_comparison_report`` writes ``report.md``, a self-contained ``report.html``,
 ``metrics.csv`` (tidy, :meth:`Comparison.rows`), ``timeseries.parquet`` (every run's samples;
 ``.csv`` without pyarrow), ``results.json`` and the PNG figures (roll angle, roll rate, fin angle,
-effective angle of attack against the stall limit, wave moment, step-time distribution). A run
+effective angle of attack against the stall limit, the same zoomed on the largest passive
+roll, the roll spectrum, wave moment, step-time distribution). Its first screen says what the
+comparison shows (:mod:`finroll.report.reading`). The passive reference is a run in every
+table and file (:meth:`Comparison.all_runs`). A run
 that did not go to its end shows its outcome and time in the table and in "Runs that stopped
 early", and its performance figures are blank (null in ``results.json``), never numbers.
 """
@@ -13,13 +16,19 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from finroll.csvtable import csv_text
 from finroll.io import dumps_strict
 from finroll.report.document import Document, FigureFormat
 from finroll.report.estimate_figure import plot_estimate
-from finroll.report.figures import plot_step_times, plot_time_series, plot_wave_moment
+from finroll.report.figures import (
+    plot_roll_spectrum,
+    plot_step_times,
+    plot_time_series,
+    plot_wave_moment,
+    zoom_window,
+)
 from finroll.simulation.comparison import Comparison
 from finroll.sweep.tables import have_pyarrow
 
@@ -64,10 +73,10 @@ def _outcome(run: Any) -> str:
 
 
 def summary_rows(comparison: Comparison) -> list[list[Any]]:
-    """One row per controller: name, outcome, then ``SUMMARY_COLUMNS`` values."""
+    """One row per run, passive first: name, outcome, then ``SUMMARY_COLUMNS`` values."""
     return [
         [name, _outcome(run), *(_value(run, k) for k, _ in SUMMARY_COLUMNS)]
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
 
 
@@ -79,12 +88,28 @@ def metrics_csv(comparison: Comparison, plant: str | None = None) -> str:
 def timeseries_table(comparison: Comparison) -> tuple[str, bytes]:
     """``(file name, bytes)`` of every run's time series, the reference first, one table.
 
-    Parquet (``timeseries.parquet``, the units in the schema's metadata) when pyarrow is
-    installed, else CSV; the columns of :meth:`finroll.simulation.result.SimResult.to_csv`.
+    Parquet (``timeseries.parquet``, the units and the provenance in the schema's metadata,
+    keys ``finroll.units`` and ``finroll.provenance``) when pyarrow is installed, else CSV;
+    the columns ``plant``, ``scenario``, ``seed``, ``controller`` (the key of
+    ``metrics.csv``: the two join on it), then those of
+    :meth:`finroll.simulation.result.SimResult.to_csv`.
     """
     from finroll.simulation.frames import SERIES, sample_columns
 
-    columns = [sample_columns(r, label) for label, r in comparison.results().items()]
+    key = comparison.rows()[0]  # plant, scenario, seed as metrics.csv has them
+    columns = []
+    for label, r in comparison.results().items():
+        samples = sample_columns(r, label)
+        n1 = r.t.size
+        columns.append(
+            {
+                "plant": [key["plant"]] * n1,
+                "scenario": samples.pop("scenario"),
+                "seed": [key["seed"]] * n1,
+                "controller": samples.pop("controller"),
+                **samples,
+            }
+        )
     if not have_pyarrow():
         rows = [
             dict(zip(c, v, strict=True)) for c in columns for v in zip(*c.values(), strict=True)
@@ -97,7 +122,12 @@ def timeseries_table(comparison: Comparison) -> tuple[str, bytes]:
         [pa.table({k: list(v) if k == "status" else v for k, v in c.items()}) for c in columns]
     )
     units = {"t_s": "s", **{n: u for n, u, _, _ in SERIES if u}}
-    table = table.replace_schema_metadata({"finroll.units": dumps_strict(units)})
+    table = table.replace_schema_metadata(
+        {
+            "finroll.units": dumps_strict(units),
+            "finroll.provenance": dumps_strict(comparison.provenance()),
+        }
+    )
     buf = pa.BufferOutputStream()
     pq.write_table(table, buf)
     return "timeseries.parquet", buf.getvalue().to_pybytes()
@@ -107,6 +137,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
     """``results.json``: the scenario, the reference's outcome, and per controller its row."""
     ref = comparison.reference
     return {
+        "provenance": comparison.provenance(),
         "scenario": comparison.scenario.to_dict(),
         "reference": {
             "controller": "passive",
@@ -114,7 +145,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
             "event_time_s": ref.event_time,
             "error": ref.error,
         },
-        "controllers": [run.to_dict() for run in comparison.runs.values()],
+        "controllers": [run.to_dict() for run in comparison.all_runs().values()],
     }
 
 
@@ -135,8 +166,11 @@ def comparison_document(
     """The comparison as a :class:`Document` (tables, figures as PNG or SVG, errors)."""
     sc = comparison.scenario
     doc = Document(title or f"finroll comparison: {sc.name}", figure_format=figure_format)
+    description = sc.description.rstrip()
+    if description and description[-1] not in ".!?":
+        description += "."  # "..., 30 min." then "Duration 1800 s", not "30 min Duration"
     doc.paragraph(
-        f"{sc.description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
+        f"{description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
         f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
         "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves (the "
         "mean roll, a list, removed); the RMS-based one is 100 (1 - rms / rms_passive). "
@@ -145,6 +179,9 @@ def comparison_document(
         f"{sc.controller.command_delay}."
         + "".join(f" Note: {n}." for n in comparison.resolved.notes())
     )
+    from finroll.report.reading import reading_notes
+
+    doc.first_screen(reading_notes(comparison))
     doc.heading("Summary")
     header = ["controller", "outcome", *(t for _, t in SUMMARY_COLUMNS)]
     doc.table(header, summary_rows(comparison))
@@ -165,11 +202,25 @@ def comparison_document(
             plot_wave_moment(comparison.reference),
             "Wave roll moment tau_d (identical for every controller).",
         )
+        shown = {"passive": comparison.reference, **results}
         doc.figure(
             "time_series.png",
-            plot_time_series(results),
+            plot_time_series(shown),
             "Roll angle, roll rate, mechanical fin angle (with its limit) and effective angle "
-            "of attack (with the stall limit) of every controller, on one time axis.",
+            "of attack (with the stall limit) of every run, on one time axis.",
+        )
+        t0, t1 = zoom_window(comparison.reference)
+        doc.figure(
+            "time_series_zoom.png",
+            plot_time_series(shown, window=(t0, t1)),
+            f"The same, zoomed on {t0:g}-{t1:g} s (about the largest passive roll after the "
+            "transient): the individual swings and fin strokes.",
+        )
+        doc.figure(
+            "roll_spectrum.png",
+            plot_roll_spectrum(shown),
+            "Roll spectrum of every run after the transient (Welch, 128 s Hann segments): "
+            "where in frequency each controller takes roll off, or adds it.",
         )
         estimated = [r for r in results.values() if r.estimator != "ideal"]
         if estimated:
@@ -243,7 +294,7 @@ def _authority_section(doc: Document, comparison: Comparison) -> None:
     )
     alpha_sat_deg = math.degrees(comparison.resolved.truth.alpha_sat)
     rows = []
-    for name, run in comparison.runs.items():
+    for name, run in comparison.all_runs().items():
         rr, fin = _value(run, "roll_reduction_pct"), _value(run, "rms_fin_deg")
         rows.append([name, rr, 100.0 * rr / bound, fin, 100.0 * fin / alpha_sat_deg])
     doc.table(
@@ -262,26 +313,45 @@ def write_comparison_report(
     comparison: Comparison,
     out_dir: str | Path,
     fronts: Sequence[tuple[str, dict]] = (),
-    figure_format: FigureFormat = "png",
+    figure_format: FigureFormat | Literal["html"] = "png",
     over_seeds: Sequence[Comparison] = (),
 ) -> list[Path]:
     """Write the report, its data files and its figures into ``out_dir`` (atomically).
 
     ``fronts``: ``(source, tune JSON)`` pairs (:func:`finroll.report.equal_effort.load_fronts`),
-    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``;
-    ``over_seeds``: the same comparison on each wave seed (``comparison`` first): the
-    section "Over wave seeds" (:mod:`finroll.report.seeds`) and every seed's rows in
-    ``metrics.csv``.
+    each adding an equal-effort table; ``figure_format``: ``"png"`` or ``"svg"``, or
+    ``"html"``: PNG files and report.md, and a report.html with interactive figures
+    (:mod:`finroll.report.interactive`, needs plotly); ``over_seeds``: the same comparison
+    on each wave seed (``comparison`` first): the section "Over wave seeds"
+    (:mod:`finroll.report.seeds`) and every seed's rows in ``metrics.csv``.
     """
+    from finroll.report.document import Table
     from finroll.report.equal_effort import add_equal_effort_section
+    from finroll.report.glossary import add_glossary_section
+    from finroll.report.provenance import add_provenance_section
     from finroll.report.seeds import add_seeds_section
 
+    interactive = figure_format == "html"
+    if interactive:
+        from finroll.report.interactive import require_plotly
+
+        require_plotly()  # before any figure is drawn
+    static: FigureFormat = "png" if figure_format == "html" else figure_format
     seeds = list(over_seeds) or [comparison]
-    doc = comparison_document(comparison, figure_format=figure_format)
+    doc = comparison_document(comparison, figure_format=static)
     add_seeds_section(doc, seeds)
     _authority_section(doc, comparison)
+    table_index = None
     for source, data in fronts:
         add_equal_effort_section(doc, data, source, comparison.runs)
+        if table_index is None:
+            table_index = max(i for i, b in enumerate(doc.blocks) if isinstance(b, Table))
+    if interactive:
+        from finroll.report.interactive import add_interactive_figures
+
+        add_interactive_figures(doc, comparison, fronts, table_index)
+    add_provenance_section(doc, comparison.provenance())
+    add_glossary_section(doc)
     doc.attach("metrics.csv", csv_text([row for c in seeds for row in c.rows()]))
     doc.attach(*timeseries_table(comparison))
     doc.attach("results.json", dumps_strict(results_json(comparison), indent=2) + "\n")

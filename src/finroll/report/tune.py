@@ -21,41 +21,56 @@ from finroll.report.document import Document
 from finroll.report.paired import SE_NOTE, add_paired_section, dropped_notes
 from finroll.studies.tuning.tune import CAMPAIGNS, TuneResult
 
-__all__ = ["front_table_rows", "plot_fronts", "tuned_toml", "write_tune_outputs"]
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        if not math.isfinite(value):
-            raise ValueError(f"tuned.toml: {value!r} is not a finite number")
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):  # an inline table, e.g. weights = { Q = [...], R = 0.5 }
-        return (
-            "{ "
-            + ", ".join(f"{json.dumps(str(k))} = {_toml_value(v)}" for k, v in value.items())
-            + " }"
-        )
-    raise ValueError(f"tuned.toml: cannot write {type(value).__name__} {value!r}")
+__all__ = [
+    "front_table_rows",
+    "plot_fronts",
+    "tune_provenance",
+    "tuned_toml",
+    "write_tune_outputs",
+]
 
 
 def tuned_toml(tuned: dict[str, dict[str, Any]], header: str = "") -> str:
-    """``[controllers.NAME]`` tables of options, read back identical by ``tomllib``."""
-    lines = [f"# {line}" for line in header.splitlines()]
+    """``[controllers.NAME]`` tables of options, written by ``tomli_w`` (exact TOML strings,
+    escapes and numbers) and read back identical by ``tomllib``.
+
+    Raises
+    ------
+    ValueError
+        For a value TOML cannot hold (a non-finite number, None, an object).
+    """
+    import tomli_w
+
     for name, options in tuned.items():
-        lines += ["", f'[controllers."{name}"]']
-        lines += [f"{key} = {_toml_value(v)}" for key, v in options.items()]
-    text = "\n".join(lines).lstrip("\n") + "\n"
+        for key, value in options.items():
+            _check_value(f"{name}.{key}", value)
+    body = tomli_w.dumps({"controllers": tuned})
+    lines = [f"# {line}" for line in header.splitlines()]
+    text = "\n".join(lines) + ("\n\n" if lines else "") + body
     back = tomllib.loads(text).get("controllers", {})
     expected = json.loads(json.dumps(tuned))
     if back != expected:  # a writer bug, never a user's error
         raise AssertionError(f"tuned.toml does not read back: {back} != {expected}")
     return text
+
+
+def _check_value(where: str, value: Any) -> None:
+    """A TOML value: a finite number, a bool, a string, a list or table of them."""
+    if isinstance(value, bool | str):
+        return
+    if isinstance(value, int | float):
+        if not math.isfinite(value):
+            raise ValueError(f"tuned.toml: {where} = {value!r} is not a finite number")
+        return
+    if isinstance(value, list | tuple):
+        for v in value:
+            _check_value(where, v)
+        return
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_value(f"{where}.{k}", v)
+        return
+    raise ValueError(f"tuned.toml: cannot write {where} = {type(value).__name__} {value!r}")
 
 
 def plot_fronts(data: dict[str, Any]) -> Any:
@@ -177,18 +192,46 @@ def _document(result: TuneResult) -> Document:
         f"{name}: the Pareto filter dropped {text}" for name, text in dropped_notes(result).items()
     ]
     notes += [f"not ok, left out: {line}" for line in result.failed]
+    notes += [f"over the budget: {line}" for line in result.over_budget]
     if notes:
         doc.bullets(notes)
     return doc
 
 
-def write_tune_outputs(result: TuneResult, out: str | Path) -> list[Path]:
-    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``."""
+def tune_provenance(result: TuneResult, spec: Any = None) -> dict[str, Any]:
+    """Where a tune came from (:func:`finroll.provenance.provenance`): version, command, the
+    training and held-out seeds (``spec``, a :class:`~finroll.studies.tuning.TuneSpec`;
+    None for the defaults of :func:`~finroll.studies.tuning.run_tune`) and the chosen
+    options of each controller."""
+    from finroll.provenance import provenance
+
+    seeds = {
+        "training": list(getattr(spec, "seeds", None) or (1, 2, 3)),
+        "held_out": list(getattr(spec, "held_out_seeds", None) or (11, 12, 13)),
+    }
+    chosen = {name: {"options": options} for name, options in result.tuned.items()}
+    return provenance(controllers=chosen, scenario=result.data["scenario"], seeds=seeds)
+
+
+def write_tune_outputs(result: TuneResult, out: str | Path, spec: Any = None) -> list[Path]:
+    """Write the report, ``fronts.png``, ``tune.json`` and ``tuned.toml`` into ``out``;
+    ``tune.json`` and the report carry :func:`tune_provenance`.
+
+    ``tuned.toml`` holds the controllers with a chosen point; with none (no front point of
+    any controller within the budget, or every point failed) it is not written, since a file
+    without a ``[controllers.NAME]`` table is not a tuned.toml that ``--weights`` reads.
+    """
+    from finroll.report.provenance import add_provenance_section
+
+    record = tune_provenance(result, spec)
+    result.data["provenance"] = record
     doc = _document(result)
+    add_provenance_section(doc, record)
     doc.attach("tune.json", dumps_strict(result.data, indent=2) + "\n")
     header = (
         f"finroll tune on {result.data['scenario']}: the chosen point of each controller.\n"
         "Run with: finroll compare --tuned tuned.toml ... (or at-sea --tuned tuned.toml)"
     )
-    doc.attach("tuned.toml", tuned_toml(result.tuned, header))
+    if result.tuned:
+        doc.attach("tuned.toml", tuned_toml(result.tuned, header))
     return doc.write(out, keep=CAMPAIGNS)

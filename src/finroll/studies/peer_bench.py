@@ -37,8 +37,8 @@ from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import simulate
 from finroll.simulation.truth import TruthStep, truth_model, wave_grid
-from finroll.studies.bench import TargetCheck
 from finroll.studies.multistage_peer import DoMPCMultistage
+from finroll.studies.peer_targets import peer_targets
 from finroll.studies.peers import DoMPC, PythonControlMPC, do_mpc_available
 from finroll.tuned import has_weights
 
@@ -55,6 +55,7 @@ __all__ = [
     "lockstep",
     "peer_targets",
     "run_peer_bench",
+    "solver_settings",
 ]
 
 Factory = Callable[[ControlProblem], ControllerBase]
@@ -88,6 +89,13 @@ PAIRS: tuple[Pair, ...] = (
         "Radau-3 with one element mispredicts alpha_m by up to 1e-4 rad per sample; 3x that",
     ),
     Pair(
+        "do-mpc-collocation-tuned",
+        "nmpc-ipopt",
+        lambda p: DoMPC(p, "collocation", ipopt="finroll"),
+        3e-4,
+        "do-mpc-collocation given nmpc-ipopt's IPOPT settings: the same NLP, the same bound",
+    ),
+    Pair(
         "python-control-mpc",
         "mpc-qp",
         PythonControlMPC,
@@ -116,7 +124,13 @@ PAIRS: tuple[Pair, ...] = (
 
 #: Controllers timed together: finroll's and the peers that need the same time scale.
 GROUPS: dict[str, tuple[str, ...]] = {
-    "nmpc": ("nmpc-ipopt", "nmpc-rti", "do-mpc-collocation", "do-mpc-discrete"),
+    "nmpc": (
+        "nmpc-ipopt",
+        "nmpc-rti",
+        "do-mpc-collocation",
+        "do-mpc-collocation-tuned",
+        "do-mpc-discrete",
+    ),
     "qp": ("mpc-qp", "python-control-mpc"),
     "lmi": ("rmpc-lmi", "rmpc-offline", "rmpc-naive"),
     "multistage": ("mpc-multistage", "nmpc-ipopt", "do-mpc-multistage"),
@@ -279,51 +293,21 @@ class PeerBench:
     checks: list[MoveCheck]
     runs: list[dict[str, LoopTiming]] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)  # group -> why it did not run
+    settings: dict[str, dict[str, object]] = field(default_factory=dict)  # solver options
 
 
-#: (name, numerator, denominator, bound): ratios of median CPU times, larger is better.
-_SPEEDUPS = (
-    ("nmpc-ipopt faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-ipopt", 2.0),
-    ("nmpc-rti faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-rti", 20.0),
-    ("mpc-qp faster than python-control", "python-control-mpc", "mpc-qp", 500.0),
-    ("rmpc-offline faster than rmpc-lmi", "rmpc-lmi", "rmpc-offline", 100.0),
-    ("rmpc-lmi faster than the rebuilt LMI", "rmpc-naive", "rmpc-lmi", 4.0),
-    ("mpc-multistage faster than do-mpc (multi-stage)", "do-mpc-multistage", "mpc-multistage", 2.0),
-    ("mpc-multistage within 4x of nmpc-ipopt", "nmpc-ipopt", "mpc-multistage", 0.25),
-)
+def solver_settings(controller: ControllerBase) -> dict[str, object]:
+    """The NLP solver settings of an NMPC of the bench (finroll's or a peer's), else {}."""
+    from finroll.controllers.mpc.nmpc import NonlinearMPC
+    from finroll.studies.peers import finroll_ipopt_settings
 
-
-def peer_targets(bench: PeerBench) -> list[TargetCheck]:
-    """The issue's targets, each the *worst* of the repeats (a target must pass in every run).
-
-    A ratio against a peer whose first moves failed their check is a miss ("another
-    problem"); a ratio whose controllers did not run is NaN (a miss, "not measured").
-    """
-    wrong = {(c.peer, c.finroll) for c in bench.checks if not c.passed}
-    out: list[TargetCheck] = []
-    for name, num, den, bound in _SPEEDUPS:
-        values = [r[num].cpu_p50 / r[den].cpu_p50 for r in bench.runs if num in r and den in r]
-        value = min(values) if values else math.nan
-        valid = (num, den) not in wrong and (den, num) not in wrong
-        note = "" if valid else "first moves differ: another problem"
-        out.append(TargetCheck(name, value, bound, True, note or _spread(values), valid))
-    walls = [r["mpc-qp"].overhead for r in bench.runs if "mpc-qp" in r]
-    value = max(walls) if walls else math.nan
-    out.append(TargetCheck("mpc-qp wall / OSQP time", value, 1.5, False, _spread(walls)))
-    out.append(
-        TargetCheck(
-            "structure-exploiting NMPC faster than do-mpc",
-            math.nan,
-            5.0,
-            True,
-            "not built: fatrop in this CasADi has no dual warm start (6-7 iterations a step)",
-        )
-    )
-    return out
-
-
-def _spread(values: list[float]) -> str:
-    return "runs: " + ", ".join(f"{v:.3g}" for v in values) if values else "not measured"
+    if isinstance(controller, NonlinearMPC):
+        o = controller.options
+        out: dict[str, object] = {"ipopt.tol": o.tol, "ipopt.max_iter": o.max_iter}
+        out.update(finroll_ipopt_settings())
+        out["hess_lag"] = "Gauss-Newton (the exact Hessian after a failed solve)"
+        return out
+    return dict(getattr(controller, "settings", {}))
 
 
 def run_peer_bench(
@@ -362,6 +346,9 @@ def run_peer_bench(
             bench.skipped[g] = "do-mpc is not installed: pip install 'finroll[peers]'"
             continue
         built[g] = {name: controller_factory(name)(problem) for name in GROUPS[g]}
+        for name, ctrl in built[g].items():
+            if solver_settings(ctrl):
+                bench.settings[name] = solver_settings(ctrl)
     for g, ctrls in built.items():
         say(f"first moves: {g}")
         pairs = [
