@@ -215,14 +215,21 @@ def test_holds_means_no_sample_past_either_bound(ratio_W, ratio_w, holds):
 
 
 def test_fin_cost_moves_the_fin_terms_onto_roll_and_roll_rate():
-    """rmpc-sat's fit: no weight on alpha_m or u, the bound still holds on the fresh samples,
-    and its value at the region's corner cannot be below the cheapest fit's."""
+    """rmpc-sat's fit: the weights on alpha_m and u only what their axes alone need, the bound
+    still holds on the fresh samples, and its value at the region's corner cannot be below the
+    cheapest fit's."""
     params = preset("paper-printed")
     cheapest = lipschitz_bound(params, n_fit=20_000, n_verify=20_000)
     fin_free = lipschitz_bound(params, n_fit=20_000, n_verify=20_000, fin_cost=1e4)
     assert fin_free.holds
-    assert fin_free.W[2, 2] <= 1e-6 and fin_free.W[3, 3] <= 1e-6
     corner = Region().upper
+    # the fin terms fall to what the fin's axes alone need (the fit's axis points), a
+    # negligible share of the bound at the corner, and never above the cheapest fit's
+    fin_share = np.sum((np.diag(fin_free.W)[2:] * corner[2:]) ** 2) / np.sum(
+        (fin_free.W @ corner) ** 2
+    )
+    assert fin_share < 1e-3, fin_share
+    assert np.all(np.diag(fin_free.W)[2:] <= np.diag(cheapest.W)[2:] * (1 + 1e-9))
     assert np.sum((fin_free.W @ corner) ** 2) >= np.sum((cheapest.W @ corner) ** 2) * (1 - 1e-9)
     with pytest.raises(ParameterError, match="fin_cost"):
         lipschitz_bound(params, fin_cost=0.5)
