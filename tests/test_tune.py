@@ -480,3 +480,44 @@ def test_dominating_is_the_best_front_point_at_no_more_fin() -> None:
     assert dominating(front, {"rms_fin_deg": 8.9})["rms_fin_deg"] == 5.0
     assert dominating(front, {"rms_fin_deg": 4.9})["rms_fin_deg"] == 2.0
     assert dominating(front, {"rms_fin_deg": 1.9}) is None
+
+
+def _doc_grid(text: str) -> tuple[float, float, int]:
+    """``"10^-2 .. 10^3, 11 half decades"`` or ``"0.03 .. 100 deg, 8"`` -> (first, last, n)."""
+    import re
+
+    def value(s: str) -> float:
+        s = s.strip().removesuffix("deg").strip()
+        return 10 ** float(s[3:]) if s.startswith("10^") else float(s)
+
+    m = re.fullmatch(r"(.+?) \.\. (.+?), (\d+)\D*", text.strip())
+    assert m, text
+    return value(m.group(1)), value(m.group(2)), int(m.group(3))
+
+
+def test_every_knob_grid_is_the_one_docs_tuning_md_states() -> None:
+    """The knob table of docs/tuning.md is what users plan campaigns with: each row's knob,
+    direction and both grids (first, last point, count; log-even, 3 significant digits)."""
+    from pathlib import Path
+
+    from finroll.studies.tuning.knobs import KNOBS
+
+    doc = (Path(__file__).parents[1] / "docs" / "tuning.md").read_text(encoding="utf-8")
+    rows = [line for line in doc.splitlines() if line.startswith("| ") and " .. " in line]
+    seen = set()
+    for row in rows:
+        names, knob, _base, regular, irregular = (c.strip() for c in row.strip("|").split("|"))
+        for name in (n.strip() for n in names.split(",")):
+            k = KNOBS[name]
+            seen.add(name)
+            assert knob.split("`")[1] == k.name, name
+            if "more fin" in knob:
+                assert k.more_effort == ("smaller" if "smaller: more fin" in knob else "larger")
+            for grid, text in ((k.regular, regular), (k.irregular, irregular)):
+                first, last, n = _doc_grid(text)
+                assert len(grid) == n, (name, text)
+                assert grid[0] == pytest.approx(first, rel=5e-3), (name, text)  # 3 digits
+                assert grid[-1] == pytest.approx(last, rel=5e-3), (name, text)
+                steps = np.diff(np.log10(grid))
+                assert np.allclose(steps, steps[0], atol=5e-3), (name, grid)
+    assert seen == set(KNOBS)  # every tunable controller has its row
