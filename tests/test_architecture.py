@@ -214,6 +214,7 @@ def _raw_scenario_reads(path: Path) -> list[str]:
     reads = _RawReads()
     reads.visit(tree)
     allowed = {"ResolvedScenario", "resolve_scenario", "Scenario", "SensorSpec"}
+    allowed.add("ShipResolvedScenario")  # the container ship's resolved scenario
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("finroll.scenario"):
             extra = {a.name for a in node.names} - allowed
@@ -278,7 +279,7 @@ def test_a_whole_run_reads_nothing_of_the_raw_scenario() -> None:
     object.__setattr__(rs, "scenario", _RawScenario(rs.scenario))
     for name in ESTIMATORS:
         make_estimator(rs, name)
-    for name, ok in available().items():
+    for name, ok in available("roll").items():
         if ok and name not in ("rmpc-lmi", "nmpc-ipopt"):  # slow builds; same problem path
             make_controller(name, rs.problem)
     result = simulate(make_controller("lqr", rs.problem), rs)

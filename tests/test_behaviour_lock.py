@@ -90,7 +90,7 @@ def current_metrics(
     from finroll.controllers.registry import available
     from finroll.simulation.comparison import run_comparison
 
-    names = [name for name, ok in available().items() if ok]
+    names = [name for name, ok in available("roll").items() if ok]
     unknown = set(names) - NO_SOLVER - set(SOLVERS)
     assert not unknown, f"add {sorted(unknown)} to SOLVERS or NO_SOLVER of the behaviour lock"
     comparison = run_comparison(scenario, names, options=options)

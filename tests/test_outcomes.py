@@ -13,7 +13,7 @@ import pytest
 
 from finroll.controllers.base import ControlProblem, StepResult
 from finroll.controllers.baselines import Passive
-from finroll.controllers.registry import REGISTRY, make_controller
+from finroll.controllers.registry import REGISTRY, make_controller, names_for
 from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.plant.params import preset
 from finroll.scenario import load_scenario, scenario_from_dict
@@ -214,7 +214,7 @@ def _stop_early(result: SimResult, outcome: str) -> SimResult:
 
 
 # Calm sea --------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name", sorted(REGISTRY))
+@pytest.mark.parametrize("name", sorted(names_for("roll")))
 @pytest.mark.parametrize("text", ["", "duration_s = 10.0\n"], ids=["empty file", "duration only"])
 def test_a_calm_sea_runs_for_every_controller(tmp_path, name, text):
     """On main: ZeroDivisionError in roll_reduction_pct even for passive (issue 11, item 1)."""

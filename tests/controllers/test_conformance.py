@@ -11,7 +11,7 @@ import pytest
 
 from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
 from finroll.controllers.checker import NON_FINITE_STATES, check_controller
-from finroll.controllers.registry import REGISTRY, make_controller
+from finroll.controllers.registry import make_controller, names_for
 from finroll.plant.params import PRESETS, preset
 
 #: Known failures: (controller, preset) -> why.
@@ -25,7 +25,7 @@ KNOWN = {
 
 
 @pytest.mark.parametrize("preset_name", sorted(PRESETS))
-@pytest.mark.parametrize("name", sorted(REGISTRY))
+@pytest.mark.parametrize("name", sorted(names_for("roll")))
 def test_registered_controller_conforms(name: str, preset_name: str, request) -> None:
     if (name, preset_name) in KNOWN:
         request.applymarker(pytest.mark.xfail(reason=KNOWN[(name, preset_name)], strict=True))
@@ -180,7 +180,7 @@ def test_checker_catches_controllers_broken_by_a_non_finite_measurement(ok_on_na
         check_controller(_NoGuard(ok_on_nan), problem)
 
 
-@pytest.mark.parametrize("name", sorted(REGISTRY))
+@pytest.mark.parametrize("name", sorted(names_for("roll")))
 @pytest.mark.parametrize("x", NON_FINITE_STATES, ids=lambda x: str(x.tolist()))
 def test_a_non_finite_measurement_holds_the_last_command_and_fails(name, x) -> None:
     """Issue 11 item 4: pid and lqr returned NaN with OK, rmpc-lmi's fallback NaN."""

@@ -12,7 +12,7 @@ from finroll.cli.main import main
 from finroll.controllers import options as opt
 from finroll.controllers.base import ControlProblem
 from finroll.controllers.options import Options, options_class
-from finroll.controllers.registry import REGISTRY, describe, make_controller, spec
+from finroll.controllers.registry import REGISTRY, describe, make_controller, names_for, spec
 from finroll.controllers.weights import PAPER_Q, PAPER_R, resolve_weights
 from finroll.errors import ParameterError, UnknownNameError
 from finroll.plant.params import preset
@@ -43,7 +43,7 @@ def test_every_controller_declares_documented_options(name: str) -> None:
         defaults.__setattr__(fields[0].name if fields else "x", None)
 
 
-@pytest.mark.parametrize("name", sorted(REGISTRY))
+@pytest.mark.parametrize("name", sorted(names_for("roll")))
 def test_the_built_controller_exposes_its_parsed_options(name: str, problem) -> None:
     ctrl = make_controller(name, problem)
     assert isinstance(ctrl.options, type(ctrl).Options)

@@ -78,7 +78,7 @@ import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -229,6 +229,8 @@ class ControlProblem:
     preview: Preview | None = None
     sea_frequency: float | None = None
     default_weights: Any = None
+    #: The plant family (:data:`finroll.controllers.registry.PLANTS`): the 1-DOF roll plant.
+    plant: ClassVar[str] = "roll"
 
     @cached_property
     def model(self) -> RollModel:

@@ -8,6 +8,13 @@ Besides the built-ins, the registry holds every controller that an installed pac
 in the entry-point group :data:`ENTRY_POINT_GROUP` (``finroll.controllers``; read with
 ``importlib.metadata.entry_points`` when this module is imported, so in every sweep worker
 too), and :func:`spec` accepts any ``"package.module:Class"`` (docs/writing-a-controller.md).
+
+Each spec names the plant family its controller is for (:data:`PLANTS`): ``"roll"``, the 1-DOF
+fin-roll plant of :mod:`finroll.plant` (every controller so far), or ``"ship4"``, the 4-DOF
+container ship of :mod:`finroll.plant.son_nomoto` (the rudder-roll and heading controllers of
+:mod:`finroll.controllers.ship4`). :func:`make_controller` refuses a controller on a problem
+of another family in one line, and :func:`names_for` lists one family's controllers (what the
+conformance check and the behaviour lock run on that family's problems).
 """
 
 from __future__ import annotations
@@ -33,12 +40,15 @@ __all__ = [
     "load_class",
     "load_plugins",
     "make_controller",
+    "names_for",
     "register",
     "spec",
 ]
 
 #: The entry-point group in which installed packages declare their controllers.
 ENTRY_POINT_GROUP = "finroll.controllers"
+#: The plant families a controller can be for: the 1-DOF fin-roll plant, the 4-DOF ship.
+PLANTS = ("roll", "ship4")
 
 
 @dataclass(frozen=True)
@@ -57,6 +67,8 @@ class ControllerSpec:
         Importable modules the controller needs.
     plugin : str
         The installed distribution that declared it (``""`` for a built-in).
+    plant : {"roll", "ship4"}
+        The plant family it controls (:data:`PLANTS`); a plugin's is ``"roll"``.
     """
 
     name: str
@@ -64,6 +76,11 @@ class ControllerSpec:
     summary: str
     requires: tuple[str, ...] = ()
     plugin: str = ""
+    plant: str = "roll"
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant = {self.plant!r}: must be one of {', '.join(PLANTS)}")
 
     def missing(self) -> list[str]:
         """Required modules that are not importable here."""
@@ -169,9 +186,34 @@ def load_plugins() -> list[str]:
     return added
 
 
-def available() -> dict[str, bool]:
-    """Every registered name and whether its required modules are importable."""
-    return {name: not s.missing() for name, s in REGISTRY.items()}
+def available(plant: str | None = None) -> dict[str, bool]:
+    """Every registered name (of plant family ``plant``, or all) and whether its required
+    modules are importable."""
+    return {name: not s.missing() for name, s in REGISTRY.items() if plant in (None, s.plant)}
+
+
+def names_for(plant: str) -> list[str]:
+    """The registered controllers of plant family ``plant`` (:data:`PLANTS`), in order."""
+    if plant not in PLANTS:
+        raise UnknownNameError("plant family", plant, PLANTS)
+    return [name for name, s in REGISTRY.items() if s.plant == plant]
+
+
+def check_plant(name: str, plant: str, problem_plant: str) -> None:
+    """Refuse controller ``name`` of family ``plant`` on a problem of ``problem_plant``.
+
+    Raises
+    ------
+    FinrollError
+        One line naming both families and the controllers of the problem's.
+    """
+    if plant != problem_plant:
+        what = {"roll": "the 1-DOF fin-roll plant", "ship4": "the 4-DOF container ship"}
+        raise FinrollError(
+            f"controller {name!r} is for {what[plant]} (plant family {plant!r}) but the "
+            f"scenario's plant is {what[problem_plant]}: use one of "
+            f"{', '.join(names_for(problem_plant))}"
+        )
 
 
 def make_controller(
@@ -197,8 +239,11 @@ def make_controller(
                 f"controller {s.name!r} needs {', '.join(missing)}; install them to use it"
             )
         cls = s.load()
+        name = s.name
     else:
-        cls = name_or_class
+        cls, name = name_or_class, getattr(name_or_class, "name", name_or_class.__name__)
+    plant = getattr(cls, "plant", "roll")  # a class says its family; the 1-DOF one if silent
+    check_plant(str(name), plant if plant in PLANTS else "roll", getattr(problem, "plant", "roll"))
     return cls(problem, **options)
 
 
@@ -212,7 +257,7 @@ def describe(name: str, width: int = 79) -> str:
     missing = s.missing()
     needs = ", ".join(s.requires) or "nothing beyond finroll"
     lines = textwrap.wrap(f"{s.name}: {s.headline()}", width, subsequent_indent="  ")
-    lines += [f"  class {s.entry_point}", f"  needs {needs}"]
+    lines += [f"  class {s.entry_point}", f"  needs {needs}", f"  plant family {s.plant}"]
     if s.plugin:
         lines.append(f"  from the installed package {s.plugin}")
     if missing:
@@ -279,6 +324,27 @@ _BUILTIN = (
         ("casadi", "osqp"),
     ),
 )
-for _spec in _BUILTIN:
+_SHIP4 = "finroll.controllers.ship4"
+_BUILTIN_SHIP = (
+    ControllerSpec(
+        "heading-pid",
+        f"{_SHIP4}.autopilot:HeadingPID",
+        "heading autopilot alone (PID on the Nomoto model), fins held: the ship's reference",
+        plant="ship4",
+    ),
+    ControllerSpec(
+        "heading-lq",
+        f"{_SHIP4}.lq:HeadingLQ",
+        "LQ heading keeping on the lateral model, no roll feedback",
+        plant="ship4",
+    ),
+    ControllerSpec(
+        "rrd-lq",
+        f"{_SHIP4}.lq:RRDLQ",
+        "LQ rudder-roll damping with the heading and roll bands separated by filters",
+        plant="ship4",
+    ),
+)
+for _spec in (*_BUILTIN, *_BUILTIN_SHIP):
     register(_spec)
 load_plugins()

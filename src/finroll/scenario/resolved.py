@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -96,6 +96,11 @@ class ResolvedScenario:
     default_weights: str | None = None
     noise_std: tuple[float, float] = (0.0, 0.0)
     noise_seed: int = 0
+    #: The plant family (:data:`finroll.controllers.registry.PLANTS`): the 1-DOF roll plant
+    #: (:class:`finroll.scenario.ship.ShipResolvedScenario`: the container ship).
+    family: ClassVar[str] = "roll"
+    #: The controller of the reference run of a comparison (the roll reductions' base).
+    reference: ClassVar[str] = "passive"
 
     def __post_init__(self) -> None:
         self.x0.flags.writeable = False

@@ -34,6 +34,7 @@ from finroll.scenario.sections import (
     SensorSpec,
     TruthSpec,
 )
+from finroll.scenario.ship import SHIP_FAMILY, check_ship_scenario, is_ship_preset, resolve_ship
 from finroll.units import to_deg
 from finroll.validate import Interval
 
@@ -112,6 +113,14 @@ class Scenario:
             )
         if self.transient >= self.duration:
             raise ScenarioError(f"transient_s = {self.transient!r} must be < duration_s")
+        if self.family == SHIP_FAMILY:
+            check_ship_scenario(self)
+            return
+        if self.sea.narrowband:
+            raise ScenarioError(
+                "sea.type = 'narrowband' is a sea of the container ship only (a son-nomoto* "
+                "plant.preset)"
+            )
         alpha_sat = self.truth_params().alpha_sat  # also validates the plant and the truth
         if abs(self.initial.fin0) > alpha_sat * (1 + 1e-12):
             raise ScenarioError(
@@ -125,12 +134,29 @@ class Scenario:
         return round(self.duration / self.Ts)
 
     @property
+    def family(self) -> str:
+        """The plant family: ``"roll"`` (the 1-DOF plant) or ``"ship4"`` (the container ship
+        of a ``son-nomoto*`` preset, :mod:`finroll.scenario.ship`)."""
+        return SHIP_FAMILY if is_ship_preset(self.plant.preset) else "roll"
+
+    @property
     def x0(self) -> np.ndarray:
         """True initial state ``[phi, p, alpha_m]`` [rad, rad/s, rad], shape (3,), a copy."""
         return np.array([self.initial.roll0, self.initial.rate0, self.initial.fin0])
 
     def controller_params(self) -> ShipParams:
-        """The controller's model: preset, overrides and speed (SI)."""
+        """The controller's model of the 1-DOF plant: preset, overrides and speed (SI).
+
+        Raises
+        ------
+        ScenarioError
+            On a container-ship scenario (its model is ``resolve().params``).
+        """
+        if self.family == SHIP_FAMILY:
+            raise ScenarioError(
+                f"plant.preset = {self.plant.preset!r} is the container ship, not a 1-DOF "
+                "plant: its parameters are resolve().params"
+            )
         kw = dict(self.plant.overrides)
         if self.plant.speed is not None:
             kw["speed"] = self.plant.speed
@@ -169,6 +195,8 @@ class Scenario:
             initial state and, on demand, the controller's problem (with the preview when
             ``controller.preview`` is granted).
         """
+        if self.family == SHIP_FAMILY:
+            return resolve_ship(self)
         params = self.controller_params()
         truth = self._truth_of(params)
         return ResolvedScenario(
@@ -201,6 +229,8 @@ class Scenario:
 
     def make_sea(self) -> Sea | None:
         """The sea, built with the truth's speed (None when ``sea.type = "none"``)."""
+        if self.family == SHIP_FAMILY:
+            return self.resolve().sea
         return self.sea.build(self.truth_params().speed)
 
     def wave_moment(self, t: np.ndarray) -> np.ndarray:

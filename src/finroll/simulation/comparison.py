@@ -152,9 +152,16 @@ class Comparison:
         parts = [r.to_xarray().assign_coords(controller=[n]) for n, r in self.results().items()]
         return xr.concat(parts, "controller", join="outer")
 
+    @property
+    def reference_name(self) -> str:
+        """The reference run's controller: ``passive`` (``heading-pid`` on the container
+        ship, :attr:`ResolvedScenario.reference <finroll.scenario.ResolvedScenario.reference>`)."""
+        return self.resolved.reference
+
     def results(self) -> dict[str, SimResult]:
-        """Every run with a result by its label, the passive reference first (as "passive")."""
-        out = {REFERENCE: self.reference}
+        """Every run with a result by its label, the reference first (as
+        :attr:`reference_name`, ``"passive"`` on the 1-DOF plant)."""
+        out = {self.reference_name: self.reference}
         out.update({n: r.result for n, r in self.runs.items() if r.result is not None})
         return out
 
@@ -170,8 +177,9 @@ class Comparison:
         the requested runs: every roll reduction is then null.
         """
         out = [f"{name}: {run.error}" for name, run in self.runs.items() if run.outcome != OK]
-        if not self.reference.ok and REFERENCE not in self.runs:
-            out.append(f"passive reference: {self.reference.error}; every roll reduction is null")
+        ref = self.reference_name
+        if not self.reference.ok and ref not in self.runs:
+            out.append(f"{ref} reference: {self.reference.error}; every roll reduction is null")
         return out
 
 
@@ -296,10 +304,9 @@ def run_against_reference(
 
     if on_start is not None:
         on_start(None)
-    passive = make_controller(REFERENCE, resolved.problem)
-    reference = simulate(
-        passive, resolved, progress=tracker(REFERENCE), memory_limit_gb=memory_limit_gb
-    )
+    ref = resolved.reference  # passive; the heading autopilot on the container ship
+    passive = make_controller(ref, resolved.problem)
+    reference = simulate(passive, resolved, progress=tracker(ref), memory_limit_gb=memory_limit_gb)
     comparison = Comparison(resolved, {}, reference)
     for i, request in enumerate(requests):
         if on_start is not None:
@@ -376,7 +383,8 @@ def run_comparison(
             spec(c)  # unknown names fail now, with a suggestion
         by_label[label] = c
     names = list(by_label)
-    runs = len(names) + (REFERENCE not in names or bool(options.get(REFERENCE)))
+    ref = resolved.reference
+    runs = len(names) + (ref not in names or bool(options.get(ref)))
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
     chosen = {n: dict(options.get(n, {})) for n in names}
     requests = [
@@ -384,7 +392,7 @@ def run_comparison(
             name,
             # mypy cannot type a lambda whose extra arguments have defaults
             lambda problem, _c=c, _n=name: make_controller(_c, problem, **chosen[_n]),  # type: ignore[misc]
-            is_reference=c == REFERENCE and not options.get(name),
+            is_reference=c == ref and not options.get(name),
         )
         for name, c in by_label.items()
     ]

@@ -35,7 +35,7 @@ from finroll.errors import ScenarioError
 from finroll.estimation.base import Estimator
 from finroll.estimation.registry import make_estimator
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
-from finroll.simulation.loop import TruthLoop
+from finroll.simulation.loop import truth_loop
 from finroll.simulation.outcome import OK
 from finroll.simulation.result import SimResult
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
@@ -128,10 +128,10 @@ def simulate(
     if estimator is None or isinstance(estimator, str):
         estimator = make_estimator(rs, estimator)
     check_wave_source(controller, estimator)
-    loop = TruthLoop(rs)
-    n = loop.n
+    loop = truth_loop(rs)
+    n, vector = loop.n, loop.vector_command
     observe = getattr(controller, "observe", None)
-    x_est, d_hat = np.empty((n, 3)), np.empty(n)
+    x_est, d_hat = np.empty((n, loop.nx)), np.empty(n)
     wall, cwall, ewall = np.empty(n), np.empty(n), np.empty(n)
     solver, iters = np.full(n, np.nan), np.full(n, np.nan)
     status: list[str] = []
@@ -169,7 +169,7 @@ def simulate(
                 observe(est)
             res = controller.step(xm.copy(), tk)
             wall[k] = perf() - start
-            uk = float(res.u)
+            uk = _command(res.u, len(loop.inputs)) if vector else float(res.u)
             st = res.status.value if isinstance(res.status, Status) else str(res.status)
             cwall[k] = res.wall_time
             solver_k, iters_k, info_k = res.solver_time, res.iterations, dict(res.info)
@@ -178,7 +178,7 @@ def simulate(
         except BaseException as exc:
             loop.fail(_raised(exc, f"at step {k} (t = {tk:g} s)"), tk)
             break
-        if not math.isfinite(uk):
+        if not (np.isfinite(uk).all() if vector else math.isfinite(uk)):
             loop.fail(f"non-finite command u = {res.u!r} at step {k} (t = {tk:g} s)", tk)
             break
         solver[k] = math.nan if solver_k is None else solver_k
@@ -194,6 +194,7 @@ def simulate(
             progress(loop.k, n)
     if progress is not None and loop.k < n:
         progress(loop.k, n)
+    ship = {"actuators": getattr(controller, "actuators", "none")} if vector else {}
     return loop.record(
         _name(controller),
         x_measured=x_est,
@@ -206,7 +207,16 @@ def simulate(
         estimator=str(estimator.name),
         d_estimated=d_hat,
         estimator_wall_time=ewall,
+        **ship,
     )
+
+
+def _command(u: Any, m: int) -> np.ndarray:
+    """A vector command of ``m`` entries (a controller of the container ship returns one)."""
+    out = np.asarray(u, dtype=float).reshape(-1)
+    if out.size != m:
+        raise ValueError(f"the command has {out.size} entries, the plant's inputs {m}")
+    return out
 
 
 def check_wave_source(controller: Any, estimator: Estimator) -> None:

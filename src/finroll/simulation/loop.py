@@ -36,7 +36,7 @@ from finroll.simulation.result import SimResult
 from finroll.simulation.sensors import Sensors
 from finroll.simulation.truth import TruthStep, sample_times, stop_rule, truth_model, wave_grid
 
-__all__ = ["INPUTS", "TruthLoop"]
+__all__ = ["INPUTS", "TruthLoop", "truth_loop"]
 
 #: The named inputs of the plant's command vector (a rudder and a shaft will join the fin).
 INPUTS = ("fin",)
@@ -60,6 +60,9 @@ class TruthLoop:
     """
 
     inputs = INPUTS
+    #: Length of the state and the measurement; the command is the fin's float.
+    nx = 3
+    vector_command = False
 
     def __init__(self, resolved: ResolvedScenario) -> None:
         self.resolved = rs = resolved
@@ -199,3 +202,14 @@ def _first(value: Any, k: int) -> Any:
     if isinstance(value, list):
         return value[:k]
     return value
+
+
+def truth_loop(resolved: ResolvedScenario) -> Any:
+    """The truth loop of ``resolved``'s plant family: :class:`TruthLoop` for the 1-DOF plant,
+    :class:`~finroll.simulation.ship_loop.ShipTruthLoop` for the container ship (the same
+    interface; ``nx`` and ``vector_command`` say how large its state and command are)."""
+    if resolved.family == "ship4":
+        from finroll.simulation.ship_loop import ShipTruthLoop
+
+        return ShipTruthLoop(resolved)
+    return TruthLoop(resolved)

@@ -165,7 +165,9 @@ def compute_metrics(
         |phi| is below :data:`NO_MOTION_RAD`; ``msi_pct`` is NaN with fewer than 3 samples
         after the transient or without the truth plant (``result.truth``); the estimation
         errors ``estimation_rms_roll_deg``, ``estimation_rms_rate_deg_s`` and
-        ``disturbance_estimation_rms_pct`` (:mod:`.estimation_metrics`).
+        ``disturbance_estimation_rms_pct`` (:mod:`.estimation_metrics`); for a run of the
+        container ship also its heading, rudder and speed-loss indices
+        (:mod:`.ship_metrics`; its fin indices are NaN without fins).
         :func:`metric_notes` gives the reasons.
     """
     phi, p, alpha_m = result.x[:, 0], result.x[:, 1], result.x[:, 2]
@@ -208,6 +210,9 @@ def compute_metrics(
     )
     out["msi_pct"] = _msi(result, transient)[0] if result.ok else math.nan
     out.update(estimation_metrics(result, ss))
+    plant = getattr(result, "plant_metrics", None)  # a ship run: heading, rudder, speed
+    if plant is not None:
+        out.update(plant(ss))
     return {k: float(v) if result.ok or k in _KEPT else math.nan for k, v in out.items()}
 
 
@@ -264,6 +269,9 @@ def metric_notes(
     if "msi_pct" in why:
         why["msi_pct"] = _msi(result, transient)[1]
     why.update(estimation_notes(result, metrics))
+    plant = getattr(result, "plant_notes", None)
+    if plant is not None:
+        why.update(plant(nan))
     return why
 
 

@@ -1,0 +1,115 @@
+"""The container ship's indices of a run: heading, rudder, speed loss (beside the roll ones).
+
+:func:`~finroll.simulation.metrics.compute_metrics` computes the roll, fin and timing indices
+of every run from its roll view (a :class:`~finroll.simulation.ship_result.ShipSimResult`
+holds ``[phi, p, alpha_m]`` as ``x``) and adds, for a run of the container ship, the indices
+here (:func:`ship_metrics`), all plain floats with units in the names:
+
+- ``rms_heading_error_ss_deg``, ``max_heading_error_deg``: the heading's deviation from the
+  heading kept (wrapped to +-180 deg), RMS after the transient and largest over the run;
+- ``rms_rudder_ss_deg``, ``max_rudder_deg``: the rudder angle ``delta``, RMS after the
+  transient and largest;
+- ``rms_rudder_rate_ss_deg_s``: RMS of the sample-mean rudder rates ``diff(delta) / Ts`` after
+  the transient; ``max_rudder_rate_deg_s``: the truth's largest rate inside a sample;
+- ``rudder_time_at_angle_limit_pct`` (samples with ``|delta|`` at its limit) and
+  ``rudder_time_at_rate_limit_pct`` (steps whose largest rate reaches the rate limit), over
+  the run (as the fin's);
+- ``speed_loss_pct``: ``100 (1 - mean(u) / u0)`` after the transient, ``u0`` the straight-
+  running speed at the run's shaft speed (added resistance of steering and drift).
+
+On a ship without fins every fin index of :func:`compute_metrics` is NaN (there is no fin),
+and :func:`ship_notes` says so.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from finroll.units import to_deg
+
+if TYPE_CHECKING:
+    from finroll.simulation.ship_result import ShipSimResult
+
+__all__ = ["FIN_METRICS", "SHIP_METRICS", "ship_metrics", "ship_notes"]
+
+#: The ship's own indices (module docstring).
+SHIP_METRICS = (
+    "rms_heading_error_ss_deg",
+    "max_heading_error_deg",
+    "rms_rudder_ss_deg",
+    "max_rudder_deg",
+    "rms_rudder_rate_ss_deg_s",
+    "max_rudder_rate_deg_s",
+    "rudder_time_at_angle_limit_pct",
+    "rudder_time_at_rate_limit_pct",
+    "speed_loss_pct",
+)
+#: The indices of :func:`~finroll.simulation.metrics.compute_metrics` a ship without fins
+#: does not have.
+FIN_METRICS = (
+    "max_fin_deg",
+    "rms_fin_deg",
+    "max_fin_rate_deg_s",
+    "rms_fin_rate_deg_s",
+    "time_at_angle_limit_pct",
+    "time_at_rate_limit_pct",
+    "max_alpha_e_deg",
+    "max_alpha_e_over_stall",
+    "stall_fraction",
+)
+_AT_LIMIT = 1e-6
+NO_FINS = "the ship has no fins: no fin index"
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a)))) if a.size else math.nan
+
+
+def _max_abs(a: np.ndarray) -> float:
+    return float(np.max(np.abs(a))) if a.size else math.nan
+
+
+def _pct(mask: np.ndarray) -> float:
+    return 100.0 * float(np.mean(mask)) if mask.size else math.nan
+
+
+def heading_error(result: ShipSimResult) -> np.ndarray:
+    """``psi - psi_ref`` wrapped to ``[-pi, pi)`` at the samples [rad]."""
+    e = result.state("psi") - result.heading_ref
+    return np.asarray((e + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def ship_metrics(result: ShipSimResult, steady: np.ndarray) -> dict[str, float]:
+    """The ship's indices (module docstring); ``steady`` masks the samples after the
+    transient. The fin indices are NaN on a ship without fins."""
+    e = heading_error(result)
+    delta = result.state("delta")
+    rates = np.diff(delta) / result.Ts
+    steps_ss = steady[1:]  # the step ending at a steady sample
+    at_angle = np.abs(delta) >= result.rudder_max * (1.0 - _AT_LIMIT)
+    at_rate = result.rudder_rate_max >= result.rudder_rate_max_limit * (1.0 - _AT_LIMIT)
+    u = result.state("u")[steady]
+    out = {
+        "rms_heading_error_ss_deg": to_deg(_rms(e[steady])),
+        "max_heading_error_deg": to_deg(_max_abs(e)),
+        "rms_rudder_ss_deg": to_deg(_rms(delta[steady])),
+        "max_rudder_deg": to_deg(_max_abs(delta)),
+        "rms_rudder_rate_ss_deg_s": to_deg(_rms(rates[steps_ss])),
+        "max_rudder_rate_deg_s": to_deg(_max_abs(result.rudder_rate_max)),
+        "rudder_time_at_angle_limit_pct": _pct(at_angle),
+        "rudder_time_at_rate_limit_pct": _pct(at_rate),
+        "speed_loss_pct": 100.0 * (1.0 - float(np.mean(u)) / result.speed0) if u.size else math.nan,
+    }
+    if not result.has_fins:
+        out.update(dict.fromkeys(FIN_METRICS, math.nan))
+    return out
+
+
+def ship_notes(result: ShipSimResult, nan: list[str]) -> dict[str, str]:
+    """Why each of the NaN metrics ``nan`` of a ship run is NaN, where the ship says why."""
+    if result.has_fins:
+        return {}
+    return {k: NO_FINS for k in nan if k in FIN_METRICS}
