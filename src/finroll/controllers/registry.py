@@ -344,6 +344,26 @@ _BUILTIN_SHIP = (
         "LQ rudder-roll damping with the heading and roll bands separated by filters",
         plant="ship4",
     ),
+    ControllerSpec(
+        "fins-lq",
+        f"{_SHIP4}.fins:FinsLQ",
+        "LQ fins against the roll, the heading autopilot on the rudder",
+        plant="ship4",
+    ),
+    ControllerSpec(
+        "rrd-mpc",
+        f"{_SHIP4}.mpc:RRDMPC",
+        "linear MPC of heading and roll with the rudder, its rate limit a constraint (OSQP)",
+        ("osqp",),
+        plant="ship4",
+    ),
+    ControllerSpec(
+        "rrd-fins-mpc",
+        f"{_SHIP4}.mpc:RRDFinsMPC",
+        "linear MPC of heading and roll with rudder and fins in one QP (OSQP)",
+        ("osqp",),
+        plant="ship4",
+    ),
 )
 for _spec in (*_BUILTIN, *_BUILTIN_SHIP):
     register(_spec)

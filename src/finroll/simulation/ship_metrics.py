@@ -11,9 +11,10 @@ here (:func:`ship_metrics`), all plain floats with units in the names:
   transient and largest;
 - ``rms_rudder_rate_ss_deg_s``: RMS of the sample-mean rudder rates ``diff(delta) / Ts`` after
   the transient; ``max_rudder_rate_deg_s``: the truth's largest rate inside a sample;
-- ``rudder_time_at_angle_limit_pct`` (samples with ``|delta|`` at its limit) and
-  ``rudder_time_at_rate_limit_pct`` (steps whose largest rate reaches the rate limit), over
-  the run (as the fin's);
+- ``rudder_time_at_angle_limit_pct`` (steps whose rudder *command* is at the magnitude
+  limit: the servo's 1-s lag keeps the angle itself just short of it after a saturated
+  command) and ``rudder_time_at_rate_limit_pct`` (steps whose largest rate reaches the rate
+  limit), over the run;
 - ``speed_loss_pct``: ``100 (1 - mean(u) / u0)`` after the transient, ``u0`` the straight-
   running speed at the run's shaft speed (added resistance of steering and drift).
 
@@ -89,7 +90,7 @@ def ship_metrics(result: ShipSimResult, steady: np.ndarray) -> dict[str, float]:
     delta = result.state("delta")
     rates = np.diff(delta) / result.Ts
     steps_ss = steady[1:]  # the step ending at a steady sample
-    at_angle = np.abs(delta) >= result.rudder_max * (1.0 - _AT_LIMIT)
+    at_angle = np.abs(result.command("rudder")) >= result.rudder_max * (1.0 - _AT_LIMIT)
     at_rate = result.rudder_rate_max >= result.rudder_rate_max_limit * (1.0 - _AT_LIMIT)
     u = result.state("u")[steady]
     out = {

@@ -114,7 +114,8 @@ class ShipSimResult(SimResult):
         kw = dict(d)
         truth = kw.pop("truth", None)
         nx = len(kw.get("state_names", ()))
-        base = SimResult.from_dict({**kw, "truth": None})
+        own = {f.name for f in dataclasses.fields(SimResult)}
+        base = SimResult.from_dict({k: v for k, v in kw.items() if k in own} | {"truth": None})
         values = {f.name: getattr(base, f.name) for f in dataclasses.fields(SimResult)}
         values["truth"] = None if truth is None else _ship_from_dict(truth)
         for name in _SHIP_ARRAYS:

@@ -110,7 +110,8 @@ class LateralModel:
         rows = [self.index(k) for k in states]
         cols = [self.input_names.index(k) for k in inputs]
         out = [i for i in range(len(self.state_names)) if i not in rows]
-        if out and np.abs(self.A[np.ix_(rows, out)]).max() > 0.0 and not _held(self, out):
+        feeding = [i for i in out if np.abs(self.A[rows, i]).max() > 0.0]
+        if not _held(self, feeding):
             raise ValueError(f"states {states} are fed by the ones left out")
         return self.A[np.ix_(rows, rows)], self.B[np.ix_(rows, cols)], self.E[rows, :]
 
@@ -244,7 +245,8 @@ class ShipControlProblem:
 
 
 def _held(model: LateralModel, out: list[int]) -> bool:
-    """True when every state left out is a servo angle (held at zero by its own command)."""
+    """True when every state left out that feeds the kept ones is a servo angle (held at zero
+    by its own command, or another controller's: the autopilot's rudder in ``fins-lq``)."""
     return all(model.state_names[i] in ("delta", "alpha_m") for i in out)
 
 

@@ -1,0 +1,199 @@
+"""``rrd-mpc`` and ``rrd-fins-mpc``: linear MPC of heading and roll with the rudder (and fins).
+
+One sparse QP per sample (OSQP) on the discrete lateral model of the container ship
+(:class:`~finroll.controllers.ship4.problem.LateralModel`): ``rrd-mpc`` the rudder's
+(states ``[v, r, psi, p, phi, delta]``, command ``delta_c``; fins, if any, held at zero),
+``rrd-fins-mpc`` the rudder's and the fins' together (``+ alpha_m``, ``+ alpha_c``: the
+allocation between the two is inside the optimisation). Over a horizon of ``N`` samples
+
+    min  sum_{k=1}^{N-1} x_k' Q x_k + x_N' P x_N + sum_{k=0}^{N-1} u_k' R u_k
+    s.t. x_{k+1} = A x_k + B u_k,                 x_0 the estimated state,
+         |delta_c,k| <= delta_max,                 |alpha_c,k| <= alpha_sat,
+         |delta_c,k - delta_k| <= T_R delta'_max,  |alpha_c,k - alpha_m,k| <= T_e alpha'_max
+
+with ``Q = diag(0, q_r, q_psi, q_p, q_phi, 0[, 0])``, ``R = rho diag(r_rudder[, r_fin])``
+(the weights of ``rrd-lq`` and ``fins-lq``) and ``P`` the Riccati solution of the same
+weights (the unconstrained tail). The rate constraint is the rudder's rate limit exactly: the
+servo ``T_R delta' = delta_c - delta`` turns at ``(delta_c - delta) / T_R`` at the start of a
+sample and slower after (its largest rate), so keeping ``|delta_c - delta| <= T_R delta'_max``
+keeps the truth's servo off its rate limit and in the linear range the model predicts (the
+same for the fins' actuator). The MPC predicts no wave (no preview, no wave estimate on this
+plant yet).
+
+A solve that OSQP does not finish to its tolerance is applied when usable (INACCURATE);
+otherwise (INFEASIBLE, FAILED) the fallback is the unconstrained LQ gain of the same weights,
+clipped to the limits (``info["fallback"] = "lq"``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import osqp
+from scipy import sparse
+
+from finroll.controllers import options as opt
+from finroll.controllers.base import Status, StepResult
+from finroll.controllers.options import Options, options_class
+from finroll.controllers.ship4.base import ShipControllerBase
+from finroll.controllers.ship4.common import dlqr
+from finroll.controllers.ship4.problem import ShipControlProblem
+from finroll.errors import ParameterError
+from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
+
+__all__ = ["RRDMPC", "RRDFinsMPC", "ShipMPCOptions"]
+
+_STATUS = {1: Status.OK, 2: Status.INACCURATE, 3: Status.INFEASIBLE, 4: Status.INFEASIBLE}
+_STATUS |= {7: Status.INACCURATE, 8: Status.INACCURATE}
+
+
+@options_class
+class ShipMPCOptions(Options):
+    """Options of ``rrd-mpc`` and ``rrd-fins-mpc``."""
+
+    q_psi: float = opt.real(
+        1.0, "Weight on the heading error.", unit="1/rad^2", within=Interval(0.0, lo_open=True)
+    )
+    q_r: float = opt.real(1000.0, "Weight on the yaw rate.", unit="s^2/rad^2", within=NON_NEGATIVE)
+    q_p: float = opt.real(1000.0, "Weight on the roll rate.", unit="s^2/rad^2", within=NON_NEGATIVE)
+    q_phi: float = opt.real(10.0, "Weight on the roll angle.", unit="1/rad^2", within=NON_NEGATIVE)
+    r_rudder: float = opt.real(
+        5.0, "Weight on the rudder command.", unit="1/rad^2", within=POSITIVE
+    )
+    r_fin: float = opt.real(
+        5.0, "Weight on the fin command (rrd-fins-mpc).", unit="1/rad^2", within=POSITIVE
+    )
+    rho: float = opt.real(
+        1.0, "Multiplies the command weights: the effort knob (smaller: more).", within=POSITIVE
+    )
+    horizon: int = opt.integer(20, "Prediction horizon N.", unit="samples", within=Interval(2, 200))
+    rate_limit: bool = opt.flag(True, "Keep the servos off their rate limits (constraint).")
+    eps_abs: float = opt.real(1e-6, "OSQP's absolute tolerance.", within=POSITIVE)
+    eps_rel: float = opt.real(1e-6, "OSQP's relative tolerance.", within=POSITIVE)
+    max_iter: int = opt.integer(4000, "OSQP's iteration limit.", within=Interval(1))
+
+
+class _ShipMPC(ShipControllerBase):
+    """The sparse QP of the module docstring, built once; bounds updated per step."""
+
+    Options = ShipMPCOptions
+    fins = False
+
+    def __init__(self, problem: ShipControlProblem, **options: Any) -> None:
+        self.options = o = self.Options.parse(self.name, options)
+        if self.fins and not problem.params.has_fins:
+            raise ParameterError(
+                "plant", problem.params.name, "a ship with fins (preset son-nomoto-fins)"
+            )
+        super().__init__(problem)
+        lat, lim = problem.lateral, problem.limits
+        states = ("v", "r", "psi", "p", "phi", "delta") + (("alpha_m",) if self.fins else ())
+        inputs = ("delta_c",) + (("alpha_c",) if self.fins else ())
+        A, B, _ = lat.select(states, inputs)
+        self._rows = [lat.index(k) for k in states]
+        n, m, N = len(states), len(inputs), o.horizon
+        weights = [0.0, o.q_r, o.q_psi, o.q_p, o.q_phi, 0.0] + ([0.0] if self.fins else [])
+        Q = np.diag(np.array(weights))
+        R = o.rho * np.diag(np.array([o.r_rudder] + ([o.r_fin] if self.fins else [])))
+        self.K, P = dlqr(A, B, Q, R)
+        self._n, self._m, self._N = n, m, N
+        self._umax = np.array([lim.rudder_max] + ([lim.fin_max] if self.fins else []))
+        step = np.array([lim.rudder_step] + ([lim.fin_step] if self.fins else []))
+        self._step_max = step if o.rate_limit else np.full(m, np.inf)
+        self._servo = [states.index("delta")] + ([states.index("alpha_m")] if self.fins else [])
+        self._A = A
+        self._setup(A, B, Q, P, R)
+
+    def _setup(
+        self, A: np.ndarray, B: np.ndarray, Q: np.ndarray, P: np.ndarray, R: np.ndarray
+    ) -> None:
+        n, m, N = self._n, self._m, self._N
+        cost = sparse.block_diag(
+            [sparse.kron(sparse.eye(N - 1), Q), P, sparse.kron(sparse.eye(N), R)]
+        )
+        dyn_x = sparse.eye(N * n) - sparse.kron(sparse.eye(N, k=-1), A)
+        dyn = sparse.hstack([dyn_x, -sparse.kron(sparse.eye(N), B)])
+        bounds = sparse.hstack([sparse.csc_matrix((N * m, N * n)), sparse.eye(N * m)])
+        select = np.zeros((m, n))
+        for j, i in enumerate(self._servo):
+            select[j, i] = 1.0
+        # u_k - servo(x_k), k = 1..N-1
+        rate_x = sparse.kron(sparse.eye(N - 1, N), -select)
+        rate_u = sparse.hstack([sparse.csc_matrix(((N - 1) * m, m)), sparse.eye((N - 1) * m)])
+        rate = sparse.hstack([rate_x, rate_u])
+        self._Aqp = sparse.vstack([dyn, bounds, rate], format="csc")
+        big = osqp.constant("OSQP_INFTY")
+        self._l = np.concatenate(
+            [
+                np.zeros(N * n),
+                np.tile(-self._umax, N),
+                np.tile(-np.minimum(self._step_max, big), N - 1),
+            ]
+        )
+        self._u = -self._l.copy()
+        self._u[: N * n] = 0.0
+        self._solver = osqp.OSQP()
+        o = self.options
+        self._solver.setup(
+            sparse.csc_matrix(cost),
+            np.zeros(cost.shape[0]),
+            self._Aqp,
+            self._l,
+            self._u,
+            eps_abs=o.eps_abs,
+            eps_rel=o.eps_rel,
+            max_iter=o.max_iter,
+            polishing=True,
+            warm_starting=True,
+            adaptive_rho_interval=25,
+            check_termination=5,
+            verbose=False,
+        )
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        n, m, N = self._n, self._m, self._N
+        x0 = self.problem.lateral_state(x)[self._rows]
+        lo, hi = self._l.copy(), self._u.copy()
+        rhs = self._A @ x0
+        lo[:n], hi[:n] = rhs, rhs
+        servo0 = x0[self._servo]
+        first = slice(N * n, N * n + m)
+        lo[first] = np.maximum(-self._umax, servo0 - self._step_max)
+        hi[first] = np.minimum(self._umax, servo0 + self._step_max)
+        self._solver.update(l=lo, u=hi)
+        res = self._solver.solve(raise_error=False)
+        status = _STATUS.get(int(res.info.status_val), Status.FAILED)
+        try:
+            u0 = np.asarray(res.x, dtype=float)[first]
+        except (TypeError, ValueError, IndexError):  # no primal iterate
+            u0 = np.full(m, np.nan)
+        info: dict[str, Any] = {"osqp_status": str(res.info.status)}
+        if status.is_failure or not np.isfinite(u0).all():
+            status = Status.FAILED if not status.is_failure else status
+            u0 = np.clip(-self.K @ x0, lo[first], hi[first])
+            info["fallback"] = "lq"
+        fin = float(u0[1]) if self.fins else 0.0
+        solver_time = float(res.info.solve_time + res.info.update_time + res.info.polish_time)
+        return StepResult(
+            self.clip(float(u0[0]), fin),  # type: ignore[arg-type]
+            status,
+            solver_time=solver_time,
+            iterations=int(res.info.iter),
+            info=info,
+        )
+
+
+class RRDMPC(_ShipMPC):
+    """Linear MPC of heading and roll with the rudder, rate-limited (module docstring)."""
+
+    name = "rrd-mpc"
+    actuators = "rudder"
+
+
+class RRDFinsMPC(_ShipMPC):
+    """Linear MPC of heading and roll with the rudder and the fins in one QP."""
+
+    name = "rrd-fins-mpc"
+    actuators = "fins+rudder"
+    fins = True
