@@ -107,7 +107,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
     return {
         "scenario": comparison.scenario.to_dict(),
         "reference": {
-            "controller": "passive",
+            "controller": comparison.reference_name,
             "outcome": ref.outcome,
             "event_time_s": ref.event_time,
             "error": ref.error,
@@ -122,10 +122,11 @@ def comparison_document(
     """The comparison as a :class:`Document` (tables, figures as PNG or SVG, errors)."""
     sc = comparison.scenario
     doc = Document(title or f"finroll comparison: {sc.name}", figure_format=figure_format)
+    ref = comparison.reference_name
     doc.paragraph(
         f"{sc.description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
         f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
-        "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves. "
+        f"100 (1 - std(phi) / std(phi_{ref})) after the transient, on the same waves. "
         f"Estimator: {sc.estimator.estimator_name}; sensors: "
         f"{'as in [sensors]' if sc.sensors is not None else 'perfect'}; command delay: "
         f"{sc.controller.command_delay}."
@@ -134,13 +135,19 @@ def comparison_document(
     doc.heading("Summary")
     header = ["controller", "outcome", *(t for _, t in SUMMARY_COLUMNS)]
     doc.table(header, summary_rows(comparison))
+    ship = comparison.resolved.family == "ship4"
+    if ship:
+        from finroll.report.ship import actuator_tables, rudder_limit_section
+
+        actuator_tables(doc, comparison)
+        rudder_limit_section(doc, comparison)
     problems = comparison.problems()
     if problems:
         doc.heading("Runs that stopped early")
         doc.paragraph(
             "A run that failed, capsized or diverged has no performance figures (a dash above, "
             "null in results.json): numbers from a truncated run are not comparable. When the "
-            "passive reference stopped early, no roll reduction is defined."
+            "reference stopped early, no roll reduction is defined."
         )
         doc.bullets(problems)
     results = {n: r.result for n, r in comparison.runs.items() if r.result is not None}
@@ -151,6 +158,15 @@ def comparison_document(
             plot_wave_moment(comparison.reference),
             "Wave roll moment tau_d (identical for every controller).",
         )
+        if ship:
+            from finroll.report.ship import plot_ship_series
+
+            doc.figure(
+                "ship_series.png",
+                plot_ship_series(comparison.results()),  # type: ignore[arg-type]
+                "Heading error, rudder angle (with its limit), roll and fin angle of the "
+                "reference and every controller.",
+            )
         doc.figure(
             "time_series.png",
             plot_time_series(results),
@@ -218,6 +234,8 @@ def _authority_section(doc: Document, comparison: Comparison) -> None:
     """Each controller's roll reduction against the fin-authority bound (regular sea only)."""
     from finroll.simulation.authority import regular_sea_bound_pct
 
+    if comparison.resolved.family != "roll":  # the ship's limit is its rudder's zero
+        return
     bound = regular_sea_bound_pct(comparison.resolved)
     if bound is None:
         return

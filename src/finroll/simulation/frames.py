@@ -68,7 +68,7 @@ def _arrays(result: SimResult) -> dict[str, np.ndarray]:
         "phi_meas": result.x_measured[:, 0],
         "p_meas": result.x_measured[:, 1],
         "alpha_m_meas": result.x_measured[:, 2],
-        "alpha_c": result.u,
+        "alpha_c": _fin_command(result),
         "fin_rate_max": result.fin_rate_max,
         "wall_time": result.wall_time,
         "solver_time": result.solver_time,
@@ -85,9 +85,17 @@ def _arrays(result: SimResult) -> dict[str, np.ndarray]:
     return out
 
 
+def _fin_command(result: SimResult) -> np.ndarray:
+    """The fin commands (NaN for a plant without fins)."""
+    if "fin" in result.inputs:
+        return result.command("fin")
+    return np.full(result.n_steps, math.nan)
+
+
 def sample_columns(result: SimResult, label: str | None = None) -> dict[str, Any]:
     """The run as columns of n + 1 samples: scenario, controller (``label``, default the
-    controller's name), ``t_s``, then SERIES."""
+    controller's name), ``t_s``, then SERIES (and, for a run of the container ship, its
+    states and rudder: ``ShipSimResult.ship_series``)."""
     n1 = result.t.shape[0]
     cols: dict[str, Any] = {
         "scenario": [result.scenario] * n1,
@@ -97,6 +105,10 @@ def sample_columns(result: SimResult, label: str | None = None) -> dict[str, Any
     units = {name: unit for name, unit, _, _ in SERIES}
     for name, a in _arrays(result).items():
         cols[_column(name, units[name])] = a
+    extra = getattr(result, "ship_series", None)
+    for name, unit, a in extra() if extra is not None else ():
+        pad = np.full(n1 - a.shape[0], math.nan)
+        cols[_column(name, unit)] = np.concatenate([np.asarray(a, dtype=float), pad])
     return cols
 
 

@@ -89,6 +89,20 @@ class ShipSimResult(SimResult):
 
         return ship_notes(self, nan)
 
+    def ship_series(self) -> list[tuple[str, str, np.ndarray]]:
+        """``(name, unit, values)`` of the ship's own time series for the tables: the states
+        (per sample) and the rudder command and largest rate (per step)."""
+        units = {"u": "m/s", "v": "m/s", "r": "rad/s", "x": "m", "y": "m", "psi": "rad"}
+        units |= {"p": "rad/s", "phi": "rad", "delta": "rad", "n": "rev/s", "alpha_m": "rad"}
+        out = [
+            (f"ship_{k}", units[k], self.states[:, i])
+            for i, k in enumerate(self.state_names)
+            if k not in ("phi", "p", "alpha_m")  # in the roll view already
+        ]
+        out.append(("delta_c", "rad", self.command("rudder")))
+        out.append(("rudder_rate_max", "rad/s", self.rudder_rate_max))
+        return out
+
     def state(self, name: str) -> np.ndarray:
         """The true state ``name`` at the samples, shape (n+1,) (SI)."""
         if name not in self.state_names:
