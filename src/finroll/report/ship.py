@@ -101,7 +101,7 @@ def rudder_limit_section(doc: Document, comparison: Comparison) -> None:
     from finroll.plant.son_nomoto.limit import rudder_roll_limit
     from finroll.simulation.ship_limit import band_sensitivity
 
-    lim = rudder_roll_limit(comparison.resolved.problem.linear_continuous)
+    lim = rudder_roll_limit(comparison.resolved.problem.linear_continuous)  # type: ignore[arg-type]
     doc.heading("The rudder's right-half-plane zero")
     if lim["zero_rad_s"] is None:
         doc.paragraph("Rudder to roll has no right-half-plane zero on this ship.")

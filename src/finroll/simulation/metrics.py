@@ -212,7 +212,7 @@ def compute_metrics(
     out.update(estimation_metrics(result, ss))
     plant = getattr(result, "plant_metrics", None)  # a ship run: heading, rudder, speed
     if plant is not None:
-        out.update(plant(ss))
+        out.update(plant(ss, reference))
     return {k: float(v) if result.ok or k in _KEPT else math.nan for k, v in out.items()}
 
 
@@ -271,7 +271,7 @@ def metric_notes(
     why.update(estimation_notes(result, metrics))
     plant = getattr(result, "plant_notes", None)
     if plant is not None:
-        why.update(plant(nan))
+        why.update(plant(nan, reference))
     return why
 
 

@@ -16,7 +16,12 @@ here (:func:`ship_metrics`), all plain floats with units in the names:
   command) and ``rudder_time_at_rate_limit_pct`` (steps whose largest rate reaches the rate
   limit), over the run;
 - ``speed_loss_pct``: ``100 (1 - mean(u) / u0)`` after the transient, ``u0`` the straight-
-  running speed at the run's shaft speed (added resistance of steering and drift).
+  running speed at the run's shaft speed (added resistance of steering and drift);
+- against the reference on the same waves: ``octave_roll_reduction_pct``, the measured roll
+  reduction in the octave about the truth ship's roll resonance, and
+  ``octave_sensitivity_peak``, the largest measured sensitivity outside that octave where
+  the sea excites roll (:func:`finroll.simulation.ship_limit.band_sensitivity`: what the
+  rudder's zero and Poisson's integral are read against).
 
 On a ship without fins every fin index of :func:`compute_metrics` is NaN (there is no fin),
 and :func:`ship_notes` says so.
@@ -32,6 +37,7 @@ import numpy as np
 from finroll.units import to_deg
 
 if TYPE_CHECKING:
+    from finroll.simulation.result import SimResult
     from finroll.simulation.ship_result import ShipSimResult
 
 __all__ = ["FIN_METRICS", "SHIP_METRICS", "ship_metrics", "ship_notes"]
@@ -47,7 +53,11 @@ SHIP_METRICS = (
     "rudder_time_at_angle_limit_pct",
     "rudder_time_at_rate_limit_pct",
     "speed_loss_pct",
+    "octave_roll_reduction_pct",
+    "octave_sensitivity_peak",
 )
+_OCTAVE = ("octave_roll_reduction_pct", "octave_sensitivity_peak")
+_LIMITS: dict[str, tuple[float, tuple[float, float]]] = {}
 #: The indices of :func:`~finroll.simulation.metrics.compute_metrics` a ship without fins
 #: does not have.
 FIN_METRICS = (
@@ -83,9 +93,40 @@ def heading_error(result: ShipSimResult) -> np.ndarray:
     return np.asarray((e + np.pi) % (2.0 * np.pi) - np.pi)
 
 
-def ship_metrics(result: ShipSimResult, steady: np.ndarray) -> dict[str, float]:
+def rudder_zero_and_octave(result: ShipSimResult) -> tuple[float, tuple[float, float]]:
+    """The rudder-to-roll zero [rad/s] and the octave about the roll resonance [rad/s] of the
+    run's truth ship at its shaft speed (computed once per ship)."""
+    from finroll.plant.son_nomoto.limit import rudder_roll_limit
+    from finroll.plant.son_nomoto.linear import linearize_ship
+
+    rpm = float(result.meta.get("rpm", 70.0))
+    key = f"{result.truth!r}@{rpm!r}"
+    if key not in _LIMITS:
+        lim = rudder_roll_limit(linearize_ship(result.truth, rpm))  # type: ignore[arg-type]
+        zero = math.nan if lim["zero_rad_s"] is None else float(lim["zero_rad_s"])
+        _LIMITS[key] = zero, (float(lim["band_rad_s"][0]), float(lim["band_rad_s"][1]))
+    return _LIMITS[key]
+
+
+def _octave(result: ShipSimResult, reference: SimResult | None) -> dict[str, float]:
+    from finroll.simulation.ship_limit import band_sensitivity
+
+    if reference is None or not reference.ok or not result.ok:
+        return dict.fromkeys(_OCTAVE, math.nan)
+    zero, band = rudder_zero_and_octave(result)
+    s = band_sensitivity(result, reference, zero if math.isfinite(zero) else 1.0, band)
+    return {
+        "octave_roll_reduction_pct": s["band_reduction_pct"],
+        "octave_sensitivity_peak": s["peak_outside"],
+    }
+
+
+def ship_metrics(
+    result: ShipSimResult, steady: np.ndarray, reference: SimResult | None = None
+) -> dict[str, float]:
     """The ship's indices (module docstring); ``steady`` masks the samples after the
-    transient. The fin indices are NaN on a ship without fins."""
+    transient, ``reference`` is the reference run on the same waves. The fin indices are NaN
+    on a ship without fins."""
     e = heading_error(result)
     delta = result.state("delta")
     rates = np.diff(delta) / result.Ts
@@ -103,14 +144,22 @@ def ship_metrics(result: ShipSimResult, steady: np.ndarray) -> dict[str, float]:
         "rudder_time_at_angle_limit_pct": _pct(at_angle),
         "rudder_time_at_rate_limit_pct": _pct(at_rate),
         "speed_loss_pct": 100.0 * (1.0 - float(np.mean(u)) / result.speed0) if u.size else math.nan,
+        **_octave(result, reference),
     }
     if not result.has_fins:
         out.update(dict.fromkeys(FIN_METRICS, math.nan))
     return out
 
 
-def ship_notes(result: ShipSimResult, nan: list[str]) -> dict[str, str]:
+def ship_notes(
+    result: ShipSimResult, nan: list[str], reference: SimResult | None = None
+) -> dict[str, str]:
     """Why each of the NaN metrics ``nan`` of a ship run is NaN, where the ship says why."""
-    if result.has_fins:
-        return {}
-    return {k: NO_FINS for k in nan if k in FIN_METRICS}
+    out = {} if result.has_fins else {k: NO_FINS for k in nan if k in FIN_METRICS}
+    if reference is None:
+        out.update(
+            (k, "no reference run given: no measured sensitivity") for k in _OCTAVE if k in nan
+        )
+    elif not reference.ok:
+        out.update((k, "the reference did not run to its end") for k in _OCTAVE if k in nan)
+    return out

@@ -77,17 +77,19 @@ class ShipSimResult(SimResult):
         if self.actuators not in ACTUATOR_SETS:
             raise ValueError(f"actuators = {self.actuators!r}: must be one of {ACTUATOR_SETS}")
 
-    def plant_metrics(self, steady: np.ndarray) -> dict[str, float]:
+    def plant_metrics(
+        self, steady: np.ndarray, reference: SimResult | None = None
+    ) -> dict[str, float]:
         """The ship's indices (:func:`~finroll.simulation.ship_metrics.ship_metrics`)."""
         from finroll.simulation.ship_metrics import ship_metrics
 
-        return ship_metrics(self, steady)
+        return ship_metrics(self, steady, reference)
 
-    def plant_notes(self, nan: list[str]) -> dict[str, str]:
+    def plant_notes(self, nan: list[str], reference: SimResult | None = None) -> dict[str, str]:
         """Why the ship's NaN indices are NaN (:func:`~.ship_metrics.ship_notes`)."""
         from finroll.simulation.ship_metrics import ship_notes
 
-        return ship_notes(self, nan)
+        return ship_notes(self, nan, reference)
 
     def ship_series(self) -> list[tuple[str, str, np.ndarray]]:
         """``(name, unit, values)`` of the ship's own time series for the tables: the states

@@ -188,10 +188,12 @@ def _sea_axes(axes: Mapping[str, Any], base: Scenario) -> tuple[Any, Any, Any]:
     if codes is not None and hs is not None:
         raise ScenarioError("axes.Hs_m: cannot be combined with axes.sea_states (a code sets Hs)")
     for key in ("sea_states", "Hs_m", "Tp_s", "seeds"):
-        if key in axes and not base.sea.irregular:
+        seeded = key == "seeds" and base.sea.seeded  # a narrowband sea has seeds too
+        if key in axes and not (base.sea.irregular or seeded):
             raise ScenarioError(
-                f"axes.{key}: needs a base scenario with sea.type = 'spectrum' "
-                f"(campaign.base has {base.sea.type!r})"
+                f"axes.{key}: needs a base scenario with sea.type = 'spectrum'"
+                f"{' or narrowband' if key == 'seeds' else ''} (campaign.base has "
+                f"{base.sea.type!r})"
             )
     if codes is None and hs is None:
         if base.sea.irregular and base.sea.Hs is None:  # the base names a sea state
@@ -271,6 +273,16 @@ def _controllers(axes: Mapping[str, Any], tables: Any) -> tuple[ControllerEntry,
     return tuple(entries)
 
 
+def base_speed_kn(base: Scenario) -> float:
+    """The base scenario's ship speed [kn] (rounded to 15 digits): the preset's or
+    ``speed_kn`` on the 1-DOF plant; on the container ship its straight-running speed."""
+    if base.family == "ship4":
+        speed = base.resolve().problem.speed  # type: ignore[attr-defined]
+    else:
+        speed = base.controller_params().speed
+    return float(f"{ms_to_kn(speed):.15g}")
+
+
 def sweep_config_from_dict(
     raw: Mapping[str, Any], *, source: str = "<dict>", here: Path | None = None
 ) -> SweepConfig:
@@ -310,7 +322,7 @@ def sweep_config_from_dict(
         Hs_m=hs,
         Tp_s=tp,
         headings_deg=headings or (float(f"{to_deg(base.sea.heading):.15g}"),),
-        speeds_kn=speeds or (float(f"{ms_to_kn(base.controller_params().speed):.15g}"),),
+        speeds_kn=speeds or (base_speed_kn(base),),
         seeds=seeds or (base.sea.seed,),
         controllers=_controllers(axes, raw.get("controllers", {})),
         uncertainty=_uncertainty(axes.get("uncertainty", {}), base),

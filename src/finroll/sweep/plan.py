@@ -24,7 +24,13 @@ from typing import Any
 import numpy as np
 
 from finroll.scenario import Scenario
-from finroll.sweep.config import TRUTH_FIELDS, ControllerEntry, SweepConfig, UncertaintySpec
+from finroll.sweep.config import (
+    TRUTH_FIELDS,
+    ControllerEntry,
+    SweepConfig,
+    UncertaintySpec,
+    base_speed_kn,
+)
 from finroll.units import from_deg, kn_to_ms
 
 __all__ = [
@@ -169,13 +175,16 @@ def plan_runs(cfg: SweepConfig) -> list[Run]:
     truths = truth_samples(cfg.uncertainty, {f: getattr(base.truth, f) for f in TRUTH_FIELDS})
     runs: list[Run] = []
     axes = product(seas, cfg.Tp_s, cfg.headings_deg, cfg.speeds_kn, cfg.seeds, enumerate(truths))
+    ship_speed = base_speed_kn(base) if base.family == "ship4" else None
     for (code, hs), tp, heading, speed, seed, (u, truth) in axes:
         changes = _sea_changes(cfg, code, hs, tp)
-        if base.sea.irregular:
+        if base.sea.seeded:
             changes["seed"] = seed
         if not base.sea.calm:
             changes["heading"] = from_deg(heading)
-        sc = base.replace(speed=kn_to_ms(speed), **changes, **truth)
+        if speed != ship_speed:  # the ship's own speed: its 70 rpm kept exactly
+            changes["speed"] = kn_to_ms(speed)
+        sc = base.replace(**changes, **truth)
         if sc.sea.irregular:
             hs, tp = sc.sea.significant_height, sc.sea.peak_period
         scenario_dict = sc.to_dict()
