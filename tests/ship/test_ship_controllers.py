@@ -105,7 +105,7 @@ def test_the_mpc_away_from_its_limits_is_the_lq_gain(name, problems) -> None:
     inputs = ("delta_c",) + (("alpha_c",) if fins else ())
     q = [0, 1000, 1, 1000, 10, 0] + ([0] if fins else [])
     K = _lq_gain(problem, states, inputs, q, [5.0] * len(inputs))
-    ctrl = make_controller(name, problem, eps_abs=1e-10, eps_rel=1e-10)
+    ctrl = make_controller(name, problem, eps_abs=1e-10, eps_rel=1e-10, lowpass=None, highpass=None)
     x = problem.operating_point[0].copy()
     x[problem.model.index("p")] = 2e-4
     x[problem.model.index("psi")] = 1e-3
@@ -119,7 +119,7 @@ def test_the_mpc_keeps_the_slow_rudder_off_its_rate_limit(problems) -> None:
     """Course-keeping rudder (5 deg/s, T_R = 1 s): |delta_c - delta| <= 5 deg, where the LQ
     gain would ask for more."""
     problem = problems["son-nomoto"]
-    ctrl = make_controller("rrd-mpc", problem)
+    ctrl = make_controller("rrd-mpc", problem, lowpass=None, highpass=None)
     x = problem.operating_point[0].copy()
     x[problem.model.index("p")] = np.radians(1.0)  # a strong roll rate: a large rudder
     ctrl.reset(x)

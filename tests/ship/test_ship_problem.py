@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from finroll.controllers.ship4.common import HighPass, LowPass, dlqr, nomoto, pid_gains
+from finroll.controllers.ship4.common import (
+    BandWeighting,
+    HighPass,
+    LowPass,
+    dlqr,
+    nomoto,
+    pid_gains,
+)
 from finroll.controllers.ship4.problem import ShipControlProblem, wrap_angle
 from finroll.plant.son_nomoto import ship_preset
 
@@ -88,3 +95,31 @@ def test_the_filters_are_the_first_order_sections_of_scipy() -> None:
     y_high = np.array([high(np.array([v]))[0] for v in x])
     np.testing.assert_allclose(y_low, signal.lfilter([1 - a], [1.0, -a], x), atol=1e-12)
     np.testing.assert_allclose(y_high, signal.lfilter([1.0, -1.0], [1.0, -a], x), atol=1e-12)
+
+
+def test_the_band_weighting_predicts_its_filters_outputs(problem) -> None:
+    """The augmented model's filter states, propagated with the plant's, equal the filters run
+    on the plant's states; the cost is the weights on the filtered states."""
+    states = ("v", "r", "psi", "p", "phi", "delta")
+    A, B, _ = problem.lateral.select(states, ("delta_c",))
+    band = BandWeighting(A, B, (1000.0, 1.0, 1000.0, 10.0), 0.1, 0.05, problem.Ts)
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=6) * 1e-2
+    X = band.augment(x)
+    low, high = LowPass(0.1, problem.Ts, 3), HighPass(0.05, problem.Ts, 2)
+    low.reset(x[:3])
+    high.reset(x[3:5])
+    y_low, y_high = low(x[:3]), high(x[3:5])
+    for _ in range(30):
+        u = rng.normal(size=1) * 1e-2
+        x, X = A @ x + B @ u, band.A @ X + band.B @ u
+        s_before = high.s.copy()
+        y_low, y_high = low(x[:3]), high(x[3:5])
+        np.testing.assert_allclose(X[:6], x, atol=1e-15)
+        np.testing.assert_allclose(X[6:9], y_low, rtol=1e-10, atol=1e-16)
+        np.testing.assert_allclose(X[9:11], s_before, rtol=1e-10, atol=1e-16)
+        cost = X @ band.Q @ X
+        want = (
+            1000.0 * y_low[1] ** 2 + y_low[2] ** 2 + 1000.0 * y_high[0] ** 2 + 10 * y_high[1] ** 2
+        )
+        assert cost == pytest.approx(want, rel=1e-10)

@@ -15,7 +15,8 @@
 - :class:`LowPass`, :class:`HighPass`: first-order discrete filters (``a = exp(-omega Ts)``),
   the classic band separation of rudder-roll damping: the heading loop sees the low-passed
   yaw states, the roll loop the high-passed roll states (Fossen 2021, rudder-roll damping; MSS
-  ``exRRD2``'s 0.1 and 0.05 rad/s).
+  ``exRRD2``'s 0.1 and 0.05 rad/s); :class:`BandWeighting` puts the same separation into a
+  quadratic cost (the model augmented with the two filters) for the MPCs.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from scipy import linalg
 
 from finroll.controllers.ship4.problem import ShipControlProblem
 
-__all__ = ["HeadingLaw", "HighPass", "LowPass", "dlqr", "nomoto", "pid_gains"]
+__all__ = ["BandWeighting", "HeadingLaw", "HighPass", "LowPass", "dlqr", "nomoto", "pid_gains"]
 
 
 def nomoto(problem: ShipControlProblem) -> tuple[float, float]:
@@ -123,3 +124,80 @@ class HighPass:
         y = x + self.s
         self.s = self.a * self.s + (self.a - 1.0) * x
         return y
+
+
+class BandWeighting:
+    """The separation of the heading and roll bands inside a quadratic cost.
+
+    The model ``x+ = A x + B u`` on ``[v, r, psi, p, phi, ...]`` is augmented with a low-pass
+    filter of the yaw states ``[v, r, psi]`` (:class:`LowPass`: ``z_k = a z_k-1 + (1 - a)
+    x_k``, so ``z+ = a z + (1 - a) S (A x + B u)``) and a high-pass filter of the roll states
+    ``[p, phi]`` (:class:`HighPass`: ``y_k = x_k + s_k``, ``s+ = b s + (b - 1) x``); the
+    heading weights ``(q_r, q_psi)`` act on ``z`` and the roll weights ``(q_p, q_phi)`` on
+    ``y``. Either filter may be off (None): its weights act on the states themselves.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        The model; its first five states are ``v, r, psi, p, phi``.
+    q : (float, float, float, float)
+        ``q_r, q_psi, q_p, q_phi``.
+    lowpass, highpass : float or None [rad/s]
+        The filters' corners.
+    Ts : float [s]
+    """
+
+    def __init__(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        q: tuple[float, float, float, float],
+        lowpass: float | None,
+        highpass: float | None,
+        Ts: float,
+    ) -> None:
+        n = A.shape[0]
+        q_r, q_psi, q_p, q_phi = q
+        self.low = None if lowpass is None else LowPass(lowpass, Ts, 3)
+        self.high = None if highpass is None else HighPass(highpass, Ts, 2)
+        nz, ns = 3 * (self.low is not None), 2 * (self.high is not None)
+        N = n + nz + ns
+        Aa, Ba = np.zeros((N, N)), np.zeros((N, B.shape[1]))
+        Aa[:n, :n], Ba[:n] = A, B
+        yaw, roll = np.eye(n)[:3], np.eye(n)[3:5]
+        C_yaw, C_roll = np.zeros((3, N)), np.zeros((2, N))
+        C_yaw[:, :n], C_roll[:, :n] = yaw, roll
+        if self.low is not None:
+            a = self.low.a
+            Aa[n : n + 3, :n], Aa[n : n + 3, n : n + 3] = (1 - a) * yaw @ A, a * np.eye(3)
+            Ba[n : n + 3] = (1 - a) * yaw @ B
+            C_yaw = np.hstack([np.zeros((3, n)), np.eye(3), np.zeros((3, ns))])
+        if self.high is not None:
+            b = self.high.a
+            k = n + nz
+            Aa[k:, :n], Aa[k:, k:] = (b - 1) * roll, b * np.eye(2)
+            C_roll[:, k:] = np.eye(2)
+        self.A, self.B = Aa, Ba
+        self.Q = C_yaw.T @ np.diag([0.0, q_r, q_psi]) @ C_yaw
+        self.Q += C_roll.T @ np.diag([q_p, q_phi]) @ C_roll
+        self._started = False
+
+    def reset(self) -> None:
+        """The filters start at rest on the next state they see."""
+        self._started = False
+
+    def augment(self, x: np.ndarray) -> np.ndarray:
+        """The augmented state of the lateral deviations ``x`` (and advance the filters)."""
+        if not self._started:
+            if self.low is not None:
+                self.low.reset(x[:3])
+            if self.high is not None:
+                self.high.reset(x[3:5])
+            self._started = True
+        parts = [x]
+        if self.low is not None:
+            parts.append(self.low(x[:3]).copy())
+        if self.high is not None:
+            parts.append(self.high.s.copy())
+            self.high(x[3:5])
+        return np.concatenate(parts)

@@ -13,8 +13,19 @@ allocation between the two is inside the optimisation). Over a horizon of ``N`` 
 
 with ``Q = diag(0, q_r, q_psi, q_p, q_phi, 0[, 0])``, ``R = rho diag(r_rudder[, r_fin])``
 (the weights of ``rrd-lq`` and ``fins-lq``) and ``P`` the Riccati solution of the same
-weights (the unconstrained tail). The rate constraint is the rudder's rate limit exactly: the
-servo ``T_R delta' = delta_c - delta`` turns at ``(delta_c - delta) / T_R`` at the start of a
+weights (the unconstrained tail).
+
+The separation of the heading and roll bands, inside the cost
+(:class:`~finroll.controllers.ship4.common.BandWeighting`): the heading and yaw-rate weights
+act on the yaw states low-passed at ``lowpass`` (0.1 rad/s) and the roll weights on the roll
+states high-passed at ``highpass`` (0.05 rad/s), ``rrd-lq``'s corners, the model augmented
+with the two filters (their states run on the estimated states): the optimiser keeps the
+heading at low frequencies and leaves the wave-frequency yaw alone, and damps the roll
+without a steady heel, as ``rrd-lq``'s filtered feedback does (none: the weights on the
+states themselves).
+
+The rate constraint is the rudder's rate limit exactly: the servo
+``T_R delta' = delta_c - delta`` turns at ``(delta_c - delta) / T_R`` at the start of a
 sample and slower after (its largest rate), so keeping ``|delta_c - delta| <= T_R delta'_max``
 keeps the truth's servo off its rate limit and in the linear range the model predicts (the
 same for the fins' actuator). The MPC predicts no wave (no preview, no wave estimate on this
@@ -37,7 +48,7 @@ from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
-from finroll.controllers.ship4.common import dlqr
+from finroll.controllers.ship4.common import BandWeighting, dlqr
 from finroll.controllers.ship4.problem import ShipControlProblem
 from finroll.errors import ParameterError
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
@@ -69,6 +80,20 @@ class ShipMPCOptions(Options):
     )
     horizon: int = opt.integer(20, "Prediction horizon N.", unit="samples", within=Interval(2, 200))
     rate_limit: bool = opt.flag(True, "Keep the servos off their rate limits (constraint).")
+    lowpass: float | None = opt.real(
+        0.1,
+        "Corner of the low-pass on the yaw states the heading weights act on; none: off.",
+        unit="rad/s",
+        within=Interval(0.0, 10.0, lo_open=True),
+        optional=True,
+    )
+    highpass: float | None = opt.real(
+        0.05,
+        "Corner of the high-pass on the roll states the roll weights act on; none: off.",
+        unit="rad/s",
+        within=Interval(0.0, 10.0, lo_open=True),
+        optional=True,
+    )
     eps_abs: float = opt.real(1e-6, "OSQP's absolute tolerance.", within=POSITIVE)
     eps_rel: float = opt.real(1e-6, "OSQP's relative tolerance.", within=POSITIVE)
     max_iter: int = opt.integer(4000, "OSQP's iteration limit.", within=Interval(1))
@@ -93,8 +118,11 @@ class _ShipMPC(ShipControllerBase):
         A, B, _ = lat.select(states, inputs)
         self._rows = [lat.index(k) for k in states]
         n, m, N = len(states), len(inputs), o.horizon
-        weights = [0.0, o.q_r, o.q_psi, o.q_p, o.q_phi, 0.0] + ([0.0] if self.fins else [])
-        Q = np.diag(np.array(weights))
+        self._band = BandWeighting(
+            A, B, (o.q_r, o.q_psi, o.q_p, o.q_phi), o.lowpass, o.highpass, problem.Ts
+        )
+        A, B, Q = self._band.A, self._band.B, self._band.Q
+        n = A.shape[0]
         R = o.rho * np.diag(np.array([o.r_rudder] + ([o.r_fin] if self.fins else [])))
         self.K, P = dlqr(A, B, Q, R)
         self._n, self._m, self._N = n, m, N
@@ -135,12 +163,14 @@ class _ShipMPC(ShipControllerBase):
         self._u[: N * n] = 0.0
         self._solver = osqp.OSQP()
         o = self.options
-        self._solver.setup(
+        self._setup_args = (
             sparse.csc_matrix(cost),
             np.zeros(cost.shape[0]),
             self._Aqp,
             self._l,
             self._u,
+        )
+        self._settings = dict(
             eps_abs=o.eps_abs,
             eps_rel=o.eps_rel,
             max_iter=o.max_iter,
@@ -150,10 +180,19 @@ class _ShipMPC(ShipControllerBase):
             check_termination=5,
             verbose=False,
         )
+        self._solver.setup(*self._setup_args, **self._settings)
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """The heading filter starts at rest on the first state it sees; OSQP is set up
+        afresh (its warm start and adapted step size kept nothing of the last run)."""
+        super().reset(x0, t0)
+        self._band.reset()
+        self._solver = osqp.OSQP()
+        self._solver.setup(*self._setup_args, **self._settings)
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:
         n, m, N = self._n, self._m, self._N
-        x0 = self.problem.lateral_state(x)[self._rows]
+        x0 = self._band.augment(self.problem.lateral_state(x)[self._rows])
         lo, hi = self._l.copy(), self._u.copy()
         rhs = self._A @ x0
         lo[:n], hi[:n] = rhs, rhs
