@@ -127,3 +127,33 @@ def test_the_mpc_keeps_the_slow_rudder_off_its_rate_limit(problems) -> None:
     step = problem.limits.rudder_step
     assert abs(float(-(ctrl.K @ problem.lateral_state(x)[:6])[0])) > step  # the LQ would pass it
     assert abs(u[0] - x[problem.model.index("delta")]) <= step * (1 + 1e-6)
+
+
+def test_the_band_weighted_mpc_away_from_its_limits_is_the_augmented_lq_gain(problems) -> None:
+    """With the band filters on (0.1 and 0.05 rad/s), the condensed QP's first move over a
+    few samples is the LQ gain of the filter-augmented model (scipy's Riccati solution) on
+    the augmented state, the filters run beside it here (to OSQP's tolerance, 1e-10)."""
+    from scipy import linalg
+
+    from finroll.controllers.ship4.common import BandWeighting
+
+    problem = problems["son-nomoto-fins"]
+    states = ("v", "r", "psi", "p", "phi", "delta")
+    A, B, _ = problem.lateral.select(states, ("delta_c",))
+    band = BandWeighting(A, B, (1000.0, 1.0, 1000.0, 10.0), 0.1, 0.05, problem.Ts)
+    R = np.array([[5.0]])
+    P = linalg.solve_discrete_are(band.A, band.B, band.Q, R)
+    K = np.linalg.solve(R + band.B.T @ P @ band.B, band.B.T @ P @ band.A)
+    ctrl = make_controller("rrd-mpc", problem, eps_abs=1e-10, eps_rel=1e-10)
+    x = problem.operating_point[0].copy()
+    rows = [problem.lateral.index(k) for k in states]
+    ctrl.reset(x)
+    rng = np.random.default_rng(3)
+    for k in range(4):
+        x = problem.operating_point[0].copy()
+        x[problem.model.index("p")] = 2e-4 * rng.normal()
+        x[problem.model.index("psi")] = 1e-3 * rng.normal()
+        x[problem.model.index("phi")] = 1e-3 * rng.normal()
+        want = -float(K[0] @ band.augment(problem.lateral_state(x)[rows]))
+        got = ctrl.step(x, 0.5 * k).u[0]
+        assert got == pytest.approx(want, rel=1e-5, abs=1e-9)

@@ -38,6 +38,7 @@ from finroll.cli.compare import (
 from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
+from finroll.cli.rrd import add_rrd_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
 from finroll.tuned import run_options
@@ -212,6 +213,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_linearize_command(sub)
     add_manoeuvre_command(sub)
+    add_rrd_command(sub)
 
     p = sub.add_parser("controllers", help="list the controllers, or one's options")
     p.add_argument("name", nargs="?", help="a registered controller: list its options")

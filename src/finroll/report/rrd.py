@@ -43,7 +43,7 @@ def rrd_document(data: dict[str, Any]) -> Document:
     """The study as a :class:`Document`."""
     doc = Document("finroll rudder-roll damping study")
     doc.paragraph(
-        "Fronts over seeds on the container ship (python -m finroll.studies.rrd): each "
+        "Fronts over seeds on the container ship (finroll rrd-study): each "
         "controller's grid on the training seeds, the points no other point of the same "
         "controller beats on roll reduction and every effort run again on the held-out seeds; "
         "every number below is a held-out mean. Roll reduction against the heading autopilot "

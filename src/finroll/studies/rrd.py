@@ -1,6 +1,6 @@
 """The rudder-roll damping study: fronts over held-out seeds on the container ship.
 
-``python -m finroll.studies.rrd --out DIR`` answers, on the classic narrowband sea
+``finroll rrd-study --out DIR`` (:mod:`finroll.cli.rrd`) answers, on the classic narrowband sea
 (``sn-narrowband``) and on a beam swell at the roll resonance (``sn-swell``), both with the
 fast RRD rudder (20 deg, 20 deg/s):
 
@@ -24,9 +24,7 @@ rudder (10 deg, 5 deg/s): what the rate limit costs.
 
 from __future__ import annotations
 
-import argparse
 import itertools
-import sys
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -36,7 +34,6 @@ from typing import Any
 from finroll.errors import FinrollError
 from finroll.scenario import Scenario, load_scenario
 from finroll.studies.rrd_compare import (
-    STUDY_METRICS,
     combined_against_alone,
     equal_rudder_and_heading,
     pareto,
@@ -48,12 +45,12 @@ __all__ = ["EFFORTS", "GRIDS", "SEAS", "RRDSpec", "run_rrd_study", "scenario_tom
 
 #: The seas of the study.
 SEAS = ("sn-narrowband", "sn-swell")
-_RHO = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
-#: Each controller's grid of options.
+_RHO = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
+#: Each controller's grid of options (6 x 3, 6 x 3, 8 and 6 x 3 points).
 GRIDS: dict[str, list[dict[str, float]]] = {
     "rrd-lq": [{"rho": r, "q_psi": q} for r, q in itertools.product(_RHO, (0.1, 10.0, 1000.0))],
     "rrd-mpc": [{"rho": r, "q_psi": q} for r, q in itertools.product(_RHO, (0.1, 10.0, 1000.0))],
-    "fins-lq": [{"rho": r} for r in (0.003, 0.01, 0.03, *_RHO)],
+    "fins-lq": [{"rho": r} for r in (0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)],
     "rrd-fins-mpc": [{"rho": r, "r_fin": f} for r, f in itertools.product(_RHO, (0.5, 5.0, 50.0))],
 }
 #: The efforts each controller's front is filtered on (besides roll reduction).
@@ -227,52 +224,3 @@ def _analyse(
             fronts["rrd-fins-mpc"], fronts["rrd-mpc"] + fronts.get("rrd-lq", []), fronts["fins-lq"]
         )
     return out
-
-
-def _ints(text: str) -> tuple[int, ...]:
-    out: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        out += list(range(int(lo), int(hi) + 1)) if hi else [int(lo)]
-    return tuple(out)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m finroll.studies.rrd``: run the study and write its report."""
-    p = argparse.ArgumentParser(
-        prog="python -m finroll.studies.rrd", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("--out", default="rrd-study", help="output folder (resumes what it holds)")
-    p.add_argument("--seas", default=",".join(SEAS), help="comma-separated scenarios")
-    p.add_argument("--controllers", default=",".join(GRIDS), help="comma-separated, of the grids")
-    p.add_argument("--seeds", type=_ints, default=(1, 2, 3), help="training seeds, 1,2,3 or 1-3")
-    p.add_argument("--held-out-seeds", type=_ints, default=(11, 12, 13), help="evaluation seeds")
-    p.add_argument("--duration", type=float, default=None, help="simulated time per run [s]")
-    p.add_argument("--rudder", choices=("rrd", "course-keeping"), default=None)
-    p.add_argument("--workers", type=int, default=None, help="local processes (0: this one)")
-    p.add_argument("--no-progress", action="store_true")
-    args = p.parse_args(argv)
-    from finroll.report.rrd import write_rrd_report
-
-    spec = RRDSpec(
-        seas=tuple(s for s in args.seas.split(",") if s),
-        controllers=tuple(c for c in args.controllers.split(",") if c),
-        seeds=args.seeds,
-        held_out_seeds=args.held_out_seeds,
-        duration_s=args.duration,
-        rudder=None if args.rudder in (None, "rrd") else args.rudder,
-    )
-    try:
-        result = run_rrd_study(spec, args.out, workers=args.workers, progress=not args.no_progress)
-    except FinrollError as exc:
-        print(f"finroll rrd study: error: {exc}", file=sys.stderr)
-        return 2
-    written = write_rrd_report(result.data, args.out, STUDY_METRICS)
-    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
-    for line in result.failed:
-        print(f"finroll rrd study: {line}", file=sys.stderr)
-    return 1 if result.failed else 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

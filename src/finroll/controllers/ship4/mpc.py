@@ -1,6 +1,8 @@
 """``rrd-mpc`` and ``rrd-fins-mpc``: linear MPC of heading and roll with the rudder (and fins).
 
-One sparse QP per sample (OSQP) on the discrete lateral model of the container ship
+One condensed QP per sample (OSQP; the states eliminated, the commands the only unknowns:
+the sparse form with the band filters' states took OSQP thousands of iterations, the condensed
+one tens) on the discrete lateral model of the container ship
 (:class:`~finroll.controllers.ship4.problem.LateralModel`): ``rrd-mpc`` the rudder's
 (states ``[v, r, psi, p, phi, delta]``, command ``delta_c``; fins, if any, held at zero),
 ``rrd-fins-mpc`` the rudder's and the fins' together (``+ alpha_m``, ``+ alpha_c``: the
@@ -42,7 +44,7 @@ from typing import Any
 
 import numpy as np
 import osqp
-from scipy import sparse
+from scipy import linalg, sparse
 
 from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
@@ -130,42 +132,51 @@ class _ShipMPC(ShipControllerBase):
         step = np.array([lim.rudder_step] + ([lim.fin_step] if self.fins else []))
         self._step_max = step if o.rate_limit else np.full(m, np.inf)
         self._servo = [states.index("delta")] + ([states.index("alpha_m")] if self.fins else [])
-        self._A = A
         self._setup(A, B, Q, P, R)
 
     def _setup(
         self, A: np.ndarray, B: np.ndarray, Q: np.ndarray, P: np.ndarray, R: np.ndarray
     ) -> None:
+        """The condensed QP in the commands ``U = [u_0 .. u_N-1]`` (module docstring).
+
+        The predicted states are ``X = Phi x_0 + G U``; the cost ``U' H U / 2 + (F x_0)' U``
+        and the rate rows ``u_k - S x_k`` (``k >= 1``) have constant matrices, only their
+        right-hand sides move with ``x_0``.
+        """
         n, m, N = self._n, self._m, self._N
-        cost = sparse.block_diag(
-            [sparse.kron(sparse.eye(N - 1), Q), P, sparse.kron(sparse.eye(N), R)]
-        )
-        dyn_x = sparse.eye(N * n) - sparse.kron(sparse.eye(N, k=-1), A)
-        dyn = sparse.hstack([dyn_x, -sparse.kron(sparse.eye(N), B)])
-        bounds = sparse.hstack([sparse.csc_matrix((N * m, N * n)), sparse.eye(N * m)])
+        powers = [np.eye(n)]
+        for _ in range(N):
+            powers.append(A @ powers[-1])
+        phi = np.vstack(powers[1:])  # block k: A^(k+1), the state x_(k+1)
+        gamma = np.zeros((N * n, N * m))
+        for k in range(N):
+            for j in range(k + 1):
+                gamma[k * n : (k + 1) * n, j * m : (j + 1) * m] = powers[k - j] @ B
+        weights = linalg.block_diag(*([Q] * (N - 1)), P)
+        hessian = 2.0 * (gamma.T @ weights @ gamma + np.kron(np.eye(N), R))
+        self._F = 2.0 * gamma.T @ weights @ phi
         select = np.zeros((m, n))
         for j, i in enumerate(self._servo):
             select[j, i] = 1.0
-        # u_k - servo(x_k), k = 1..N-1
-        rate_x = sparse.kron(sparse.eye(N - 1, N), -select)
-        rate_u = sparse.hstack([sparse.csc_matrix(((N - 1) * m, m)), sparse.eye((N - 1) * m)])
-        rate = sparse.hstack([rate_x, rate_u])
-        self._Aqp = sparse.vstack([dyn, bounds, rate], format="csc")
+        # u_k - S x_k = (E_k - S G_(k-1)) U - S Phi_(k-1) x_0, k = 1..N-1
+        rate = np.zeros(((N - 1) * m, N * m))
+        self._rate_x = np.zeros(((N - 1) * m, n))
+        for k in range(1, N):
+            rows = slice((k - 1) * m, k * m)
+            rate[rows, k * m : (k + 1) * m] = np.eye(m)
+            rate[rows] -= select @ gamma[(k - 1) * n : k * n]
+            self._rate_x[rows] = select @ phi[(k - 1) * n : k * n]
+        self._Aqp = sparse.csc_matrix(np.vstack([np.eye(N * m), rate]))
         big = osqp.constant("OSQP_INFTY")
         self._l = np.concatenate(
-            [
-                np.zeros(N * n),
-                np.tile(-self._umax, N),
-                np.tile(-np.minimum(self._step_max, big), N - 1),
-            ]
+            [np.tile(-self._umax, N), np.tile(-np.minimum(self._step_max, big), N - 1)]
         )
         self._u = -self._l.copy()
-        self._u[: N * n] = 0.0
         self._solver = osqp.OSQP()
         o = self.options
         self._setup_args = (
-            sparse.csc_matrix(cost),
-            np.zeros(cost.shape[0]),
+            sparse.csc_matrix(np.triu(hessian)),
+            np.zeros(N * m),
             self._Aqp,
             self._l,
             self._u,
@@ -174,7 +185,7 @@ class _ShipMPC(ShipControllerBase):
             eps_abs=o.eps_abs,
             eps_rel=o.eps_rel,
             max_iter=o.max_iter,
-            polishing=True,
+            polishing=False,  # OSQP prints a line per solve when nothing is active
             warm_starting=True,
             adaptive_rho_interval=25,
             check_termination=5,
@@ -191,16 +202,17 @@ class _ShipMPC(ShipControllerBase):
         self._solver.setup(*self._setup_args, **self._settings)
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:
-        n, m, N = self._n, self._m, self._N
+        m, N = self._m, self._N
         x0 = self._band.augment(self.problem.lateral_state(x)[self._rows])
         lo, hi = self._l.copy(), self._u.copy()
-        rhs = self._A @ x0
-        lo[:n], hi[:n] = rhs, rhs
+        moved = self._rate_x @ x0  # S x_k's free response
+        lo[N * m :] += moved
+        hi[N * m :] += moved
         servo0 = x0[self._servo]
-        first = slice(N * n, N * n + m)
+        first = slice(0, m)
         lo[first] = np.maximum(-self._umax, servo0 - self._step_max)
         hi[first] = np.minimum(self._umax, servo0 + self._step_max)
-        self._solver.update(l=lo, u=hi)
+        self._solver.update(q=self._F @ x0, l=lo, u=hi)
         res = self._solver.solve(raise_error=False)
         status = _STATUS.get(int(res.info.status_val), Status.FAILED)
         try:
@@ -213,7 +225,7 @@ class _ShipMPC(ShipControllerBase):
             u0 = np.clip(-self.K @ x0, lo[first], hi[first])
             info["fallback"] = "lq"
         fin = float(u0[1]) if self.fins else 0.0
-        solver_time = float(res.info.solve_time + res.info.update_time + res.info.polish_time)
+        solver_time = float(res.info.solve_time + res.info.update_time)
         return StepResult(
             self.clip(float(u0[0]), fin),  # type: ignore[arg-type]
             status,
