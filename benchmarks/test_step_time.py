@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from finroll.controllers.registry import REGISTRY, make_controller
+from finroll.controllers.registry import make_controller, names_for
 from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.scenario import load_scenario
 from finroll.simulation.harness import simulate
 
-NAMES = sorted(REGISTRY)
+NAMES = sorted(names_for("roll"))  # the container ship's: test_ship_step_time.py
 
 
 @pytest.mark.parametrize("name", NAMES)
