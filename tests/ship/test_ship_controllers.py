@@ -28,6 +28,7 @@ def problems() -> dict[str, ShipControlProblem]:
 
 def test_the_families_are_registered_apart() -> None:
     formulations = {"heading-pid", "heading-lq", "rrd-lq", "fins-lq", "rrd-mpc", "rrd-fins-mpc"}
+    formulations |= {"rrd-nmpc"}
     assert set(SHIP) == formulations
     assert not set(SHIP) & set(names_for("roll"))
     for name in REGISTRY:  # the spec's family is the class's
@@ -157,3 +158,37 @@ def test_the_band_weighted_mpc_away_from_its_limits_is_the_augmented_lq_gain(pro
         want = -float(K[0] @ band.augment(problem.lateral_state(x)[rows]))
         got = ctrl.step(x, 0.5 * k).u[0]
         assert got == pytest.approx(want, rel=1e-5, abs=1e-9)
+
+
+def test_the_nmpc_near_straight_running_is_the_linear_mpc(problems) -> None:
+    """Small deviations (0.01 deg/s roll rate, 0.06 deg heading): the nonlinear model is its
+    linearisation to second order, so rrd-nmpc's first move is rrd-mpc's without the band
+    filters (the same cost) within 1 %; IPOPT at 1e-10."""
+    problem = problems["son-nomoto-rrd"]
+    nmpc = make_controller("rrd-nmpc", problem, tol=1e-10)
+    mpc = make_controller(
+        "rrd-mpc", problem, eps_abs=1e-10, eps_rel=1e-10, lowpass=None, highpass=None
+    )
+    x = problem.operating_point[0].copy()
+    x[problem.model.index("p")] = 2e-4
+    x[problem.model.index("psi")] = 1e-3
+    for c in (nmpc, mpc):
+        c.reset(x)
+    got, want = nmpc.step(x, 0.0), mpc.step(x, 0.0)
+    assert got.status.value == "ok"
+    assert abs(want.u[0]) > 1e-4  # a move worth comparing
+    assert got.u[0] == pytest.approx(want.u[0], rel=1e-2)
+
+
+def test_the_nmpc_keeps_the_slow_rudder_off_its_rate_limit(problems) -> None:
+    """Course-keeping rudder (5 deg/s, T_R = 1 s): |delta_c - delta| <= 5 deg (IPOPT's
+    constraint tolerance), where the LQ gain would ask for more."""
+    problem = problems["son-nomoto"]
+    ctrl = make_controller("rrd-nmpc", problem)
+    x = problem.operating_point[0].copy()
+    x[problem.model.index("p")] = np.radians(1.0)
+    ctrl.reset(x)
+    u = ctrl.step(x, 0.0).u
+    step = problem.limits.rudder_step
+    assert abs(u[0]) > 0.9 * step
+    assert abs(u[0] - x[problem.model.index("delta")]) <= step * (1 + 1e-6)

@@ -364,6 +364,13 @@ _BUILTIN_SHIP = (
         ("osqp",),
         plant="ship4",
     ),
+    ControllerSpec(
+        "rrd-nmpc",
+        f"{_SHIP4}.nmpc:RRDNonlinearMPC",
+        "nonlinear MPC of heading and roll with the rudder on the 4-DOF model (IPOPT)",
+        ("casadi",),
+        plant="ship4",
+    ),
 )
 for _spec in (*_BUILTIN, *_BUILTIN_SHIP):
     register(_spec)

@@ -1,0 +1,171 @@
+"""``rrd-nmpc``: nonlinear MPC of heading and roll with the rudder on the 4-DOF model.
+
+Multiple shooting on the ship's one CasADi model (the RK4 map
+:attr:`~finroll.controllers.ship4.problem.ShipControlProblem.discrete`, all states: surge,
+sway, roll, yaw, position, heading, the rudder servo, the shaft and the fins), solved by
+IPOPT with the previous solution shifted as the start. Over ``N`` samples
+
+    min  sum_{k=1}^{N-1} l(x_k) + e_N' P e_N + rho r_rudder sum_{k=0}^{N-1} delta_c,k^2
+    l(x) = q_r r^2 + q_psi (psi - psi_ref)^2 + q_p p^2 + q_phi phi^2
+    s.t. x_{k+1} = F(x_k, [delta_c,k, n_op, 0], 0),  x_0 the estimated state,
+         |delta_c,k| <= delta_max,  |delta_c,k - delta_k| <= T_R delta'_max
+
+with the weights of ``rrd-mpc`` (on the states themselves: ``rrd-mpc`` with ``lowpass`` and
+``highpass`` off; the band filters are not in this cost), ``e_N`` the terminal lateral
+deviation ``[v, r, psi, p, phi, delta]`` and ``P`` the Riccati solution of the same weights
+on the lateral model. The shaft is held at the operating point and the fins, if any, at zero;
+no wave is predicted (``d = 0``), as in ``rrd-mpc``. What the nonlinear model adds over
+``rrd-mpc``: the surge speed and the shaft that the linear model holds constant, the
+rudder's inflow and the roll restoring away from straight running. IPOPT failing
+(infeasible, iteration limit with a violated constraint) falls back to the first move of the
+shifted previous plan, clipped (``info["fallback"] = "plan"``), else the rudder held.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from finroll.controllers import options as opt
+from finroll.controllers.base import Status, StepResult
+from finroll.controllers.mpc.nmpc import gauss_newton_hessian, ipopt_status
+from finroll.controllers.options import Options, options_class
+from finroll.controllers.ship4.base import ShipControllerBase
+from finroll.controllers.ship4.common import dlqr
+from finroll.controllers.ship4.problem import ShipControlProblem, wrap_angle
+from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
+
+__all__ = ["RRDNonlinearMPC", "ShipNMPCOptions"]
+
+_LATERAL = ("v", "r", "psi", "p", "phi", "delta")
+
+
+@options_class
+class ShipNMPCOptions(Options):
+    """Options of ``rrd-nmpc``."""
+
+    q_psi: float = opt.real(
+        1.0, "Weight on the heading error.", unit="1/rad^2", within=Interval(0.0, lo_open=True)
+    )
+    q_r: float = opt.real(1000.0, "Weight on the yaw rate.", unit="s^2/rad^2", within=NON_NEGATIVE)
+    q_p: float = opt.real(1000.0, "Weight on the roll rate.", unit="s^2/rad^2", within=NON_NEGATIVE)
+    q_phi: float = opt.real(10.0, "Weight on the roll angle.", unit="1/rad^2", within=NON_NEGATIVE)
+    r_rudder: float = opt.real(
+        5.0, "Weight on the rudder command.", unit="1/rad^2", within=POSITIVE
+    )
+    rho: float = opt.real(
+        1.0, "Multiplies the command weight: the effort knob (smaller: more).", within=POSITIVE
+    )
+    horizon: int = opt.integer(20, "Prediction horizon N.", unit="samples", within=Interval(2, 200))
+    rate_limit: bool = opt.flag(True, "Keep the servo off its rate limit (constraint).")
+    tol: float = opt.real(1e-8, "IPOPT's tolerance.", within=POSITIVE)
+    max_iter: int = opt.integer(100, "IPOPT's iteration limit.", within=Interval(1))
+
+
+class RRDNonlinearMPC(ShipControllerBase):
+    """Nonlinear MPC of heading and roll with the rudder (module docstring)."""
+
+    name = "rrd-nmpc"
+    actuators = "rudder"
+    Options = ShipNMPCOptions
+
+    def __init__(self, problem: ShipControlProblem, **options: Any) -> None:
+        self.options = o = self.Options.parse(self.name, options)
+        super().__init__(problem)
+        model, lim = problem.model, problem.limits
+        x_op, u_op = problem.operating_point
+        self._x_op, self._u_op = np.array(x_op), np.array(u_op)
+        lat = problem.lateral
+        A, B, _ = lat.select(_LATERAL, ("delta_c",))
+        Q = np.diag([0.0, o.q_r, o.q_psi, o.q_p, o.q_phi, 0.0])
+        R = np.array([[o.rho * o.r_rudder]])
+        _, P = dlqr(A, B, Q, R)
+        self._rows = [model.index(k) for k in _LATERAL]
+        self._ipsi, self._idelta = model.index("psi"), model.index("delta")
+        self._nx, self._N = model.nx, o.horizon
+        self._solver = self._build(problem, Q, P, float(R[0, 0]))
+        N, nx = self._N, self._nx
+        step = lim.rudder_step if o.rate_limit else np.inf
+        self._lbx = np.concatenate([np.full((N + 1) * nx, -np.inf), np.full(N, -lim.rudder_max)])
+        self._ubx = -self._lbx
+        big = 1e20
+        self._lbg = np.concatenate([np.zeros((N + 1) * nx), np.full(N, -min(step, big))])
+        self._ubg = -self._lbg
+        self._warm: np.ndarray | None = None
+
+    def _build(self, problem: ShipControlProblem, Q: np.ndarray, P: np.ndarray, r: float) -> Any:
+        N, nx = self._N, self._nx
+        F = problem.discrete
+        X, U = ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", 1, N)
+        x0, psi_ref = ca.SX.sym("x0", nx), ca.SX.sym("psi_ref")
+        n_op = float(self._u_op[1])
+        inputs = ca.vertcat(U, ca.DM.ones(1, N) * n_op, ca.DM.zeros(len(self._u_op) - 2, N))
+        X_next = F.map(N)(X[:, :N], inputs, ca.DM.zeros(3, N))
+        dyn = ca.vertcat(X[:, 0] - x0, ca.vec(X[:, 1:] - X_next))
+        rate = (U - X[self._idelta, :N]).T
+        ref = ca.DM(self._x_op[self._rows])
+        cost = r * ca.sumsqr(U)
+        for k in range(1, N + 1):
+            e = X[self._rows, k] - ref
+            e[2] = X[self._ipsi, k] - psi_ref
+            cost += ca.bilin(ca.DM(P if k == N else Q), e, e)
+        w, p = ca.vertcat(ca.vec(X), U.T), ca.vertcat(x0, psi_ref)
+        ipopt = {"print_level": 0, "sb": "yes", "tol": self.options.tol}
+        ipopt |= {"max_iter": self.options.max_iter, "warm_start_init_point": "yes"}
+        g = ca.vertcat(dyn, rate)
+        opts = {"expand": True, "print_time": False, "record_time": True, "ipopt": ipopt}
+        # Gauss-Newton: the cost's Hessian only (the dynamics' curvature dropped, the rate
+        # rows are linear); the exact Hessian of the RK4 map cost 25x per iteration
+        opts["hess_lag"] = gauss_newton_hessian(w, p, cost, g, g.numel())
+        nlp = {"x": w, "p": p, "f": cost, "g": g}
+        return ca.nlpsol("rrd_nmpc", "ipopt", nlp, opts)
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """Forget the previous solution."""
+        super().reset(x0, t0)
+        self._warm = None
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        N, nx = self._N, self._nx
+        heading = float(self._x_op[self._ipsi])
+        psi_ref = float(x[self._ipsi]) - wrap_angle(float(x[self._ipsi]) - heading)
+        if self._warm is None:
+            w0 = np.concatenate([np.tile(x, N + 1), np.full(N, float(x[self._idelta]))])
+        else:
+            w0 = self._warm
+            w0[:nx] = x
+        sol = self._solver(
+            x0=w0,
+            p=np.concatenate([x, [psi_ref]]),
+            lbx=self._lbx,
+            ubx=self._ubx,
+            lbg=self._lbg,
+            ubg=self._ubg,
+        )
+        stats = self._solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()
+        violation = float(max(np.max(self._lbg - g), np.max(g - self._ubg), 0.0))
+        u0 = float(w[(N + 1) * nx])
+        status = ipopt_status(stats["return_status"], violation, u0)
+        info: dict[str, Any] = {"ipopt_status": stats["return_status"], "violation": violation}
+        if status.is_failure:
+            if self._warm is None:
+                return self.hold(f"IPOPT: {stats['return_status']}")
+            u0 = float(self._warm[(N + 1) * nx])
+            info["fallback"] = "plan"
+            w = self._warm
+        # the next start: this plan shifted by one sample, its last step repeated
+        X, U = w[: (N + 1) * nx].reshape(N + 1, nx), w[(N + 1) * nx :]
+        self._warm = np.concatenate(
+            [np.vstack([X[1:], X[-1:]]).ravel(), np.concatenate([U[1:], U[-1:]])]
+        )
+        return StepResult(
+            self.problem.command(u0, 0.0),  # type: ignore[arg-type]  # a command vector
+            status if not info.get("fallback") else Status.FAILED,
+            solver_time=float(stats["t_wall_total"]),
+            iterations=int(stats["iter_count"]),
+            info=info,
+        )
