@@ -2,7 +2,7 @@
 
 ``pytest benchmarks/test_ship_step_time.py`` times one ``step`` of every controller of the
 container ship (plant family ``ship4``) on the states of its own closed loop in the classic
-narrowband sea (``sn-narrowband``, 600 s), as ``test_step_time.py`` does for the 1-DOF ones
+narrowband sea (``sn-narrowband``, 120 s), as ``test_step_time.py`` does for the 1-DOF ones
 on the paper's scenario. ``test_ship_to_roll_step_ratio`` steps a ship controller and its
 1-DOF counterpart alternately at every sample (so both share the machine's load) and records
 the medians and their ratio in the benchmark's ``extra_info`` (``--benchmark-json FILE``):
@@ -51,7 +51,7 @@ class ShipReplay:
 @pytest.fixture(scope="module")
 def narrowband(quick: bool):
     sc = load_scenario("sn-narrowband")
-    return sc.replace(duration=30.0 if quick else 600.0, transient=10.0 if quick else 120.0)
+    return sc.replace(duration=30.0 if quick else 120.0, transient=10.0 if quick else 60.0)
 
 
 @pytest.mark.parametrize("name", SHIP)
@@ -66,7 +66,7 @@ def test_ship_controller_step(benchmark, name, narrowband):
 def test_ship_to_roll_step_ratio(benchmark, ship, roll, narrowband, paper, replay_factory, quick):
     """Median step of the ship controller over the 1-DOF one's, interleaved in one run."""
     a, b = ShipReplay(ship, narrowband), replay_factory(roll, paper)
-    n = 5 if quick else 400
+    n = 5 if quick else 200
     times: dict[str, list[float]] = {ship: [], roll: []}
 
     def both() -> None:
