@@ -137,3 +137,17 @@ def test_rrd_study_usage_errors_are_one_line(tmp_path, capsys, extra, message) -
     assert main(["rrd-study", "--out", str(tmp_path / "o"), *extra]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
+
+
+def test_summarize_means_over_seeds_and_skips_null_metrics() -> None:
+    """A metric null in one seed (the octave's peak on a narrow swell) is the mean of the
+    others; null in all, NaN; the roll reduction's spread is the sample standard deviation."""
+    from finroll.studies.rrd_compare import STUDY_METRICS, summarize
+
+    rows = [dict.fromkeys(STUDY_METRICS, 1.0), dict.fromkeys(STUDY_METRICS, 3.0)]
+    rows[0]["octave_sensitivity_peak"] = None
+    rows[0]["speed_loss_pct"] = rows[1]["speed_loss_pct"] = None
+    out = summarize(rows)
+    assert out["roll_reduction_pct"] == 2.0 and out["seeds"] == 2
+    assert out["roll_reduction_std_pct"] == pytest.approx(math.sqrt(2.0))
+    assert out["octave_sensitivity_peak"] == 3.0 and math.isnan(out["speed_loss_pct"])

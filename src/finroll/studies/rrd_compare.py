@@ -54,12 +54,21 @@ STUDY_METRICS = (
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Means of :data:`STUDY_METRICS` over the rows of one point, the roll reduction's sample
-    standard deviation (``roll_reduction_std_pct``, ddof 1) and the number of ``seeds``."""
-    out: dict[str, Any] = {k: float(np.mean([float(r[k]) for r in rows])) for k in STUDY_METRICS}
+    standard deviation (``roll_reduction_std_pct``, ddof 1) and the number of ``seeds``.
+
+    A metric a run leaves null (the octave's sensitivity peak when the reference has no roll
+    outside the octave to amplify, a narrow swell) is the mean of the seeds that have it, NaN
+    when none has."""
+    out: dict[str, Any] = {k: _mean([r.get(k) for r in rows]) for k in STUDY_METRICS}
     rr = [float(r["roll_reduction_pct"]) for r in rows]
     out["roll_reduction_std_pct"] = float(np.std(rr, ddof=1)) if len(rr) > 1 else 0.0
     out["seeds"] = len(rows)
     return out
+
+
+def _mean(values: Sequence[Any]) -> float:
+    finite = [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    return float(np.mean(finite)) if finite else math.nan
 
 
 def pareto(points: Sequence[Mapping[str, Any]], efforts: Sequence[str]) -> list[dict[str, Any]]:
