@@ -9,7 +9,7 @@ reduction at another's effort:
 - :func:`equal_rudder_and_heading`: ``rrd-mpc`` against ``rrd-lq`` at **equal RMS rudder
   angle and equal RMS heading error**: the other controller's roll reduction interpolated
   linearly over its points in the plane ``(log RMS rudder, log RMS heading error)``
-  (a Delaunay triangulation, :class:`scipy.interpolate.LinearNDInterpolator`) at each point
+  (a Delaunay triangulation, ``scipy.interpolate.LinearNDInterpolator``) at each point
   of the first that lies inside the other's hull; the difference at each, and their summary;
 - :func:`front_value`: the upper envelope of roll reduction against one effort (the best a
   controller reaches with at most that effort), interpolated linearly between its front
