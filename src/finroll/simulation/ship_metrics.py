@@ -23,8 +23,9 @@ here (:func:`ship_metrics`), all plain floats with units in the names:
   the sea excites roll (:func:`finroll.simulation.ship_limit.band_sensitivity`: what the
   rudder's zero and Poisson's integral are read against).
 
-On a ship without fins every fin index of :func:`~finroll.simulation.metrics.compute_metrics` is NaN (there is no fin),
-and :func:`ship_notes` says so.
+On a ship without fins every fin index of
+:func:`~finroll.simulation.metrics.compute_metrics` is NaN (there is no fin), and
+:func:`ship_notes` says so.
 """
 
 from __future__ import annotations

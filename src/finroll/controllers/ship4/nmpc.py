@@ -115,7 +115,12 @@ class RRDNonlinearMPC(ShipControllerBase):
         ipopt = {"print_level": 0, "sb": "yes", "tol": self.options.tol}
         ipopt |= {"max_iter": self.options.max_iter, "warm_start_init_point": "yes"}
         g = ca.vertcat(dyn, rate)
-        opts = {"expand": True, "print_time": False, "record_time": True, "ipopt": ipopt}
+        opts: dict[str, Any] = {  # casadi takes a mapping of option values
+            "expand": True,
+            "print_time": False,
+            "record_time": True,
+            "ipopt": ipopt,
+        }
         # Gauss-Newton: the cost's Hessian only (the dynamics' curvature dropped, the rate
         # rows are linear); the exact Hessian of the RK4 map cost 25x per iteration
         opts["hess_lag"] = gauss_newton_hessian(w, p, cost, g, g.numel())
