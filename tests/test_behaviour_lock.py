@@ -69,12 +69,19 @@ def _osqp(eps: float) -> dict[str, Any]:
     return {"eps_abs": eps, "eps_rel": eps}
 
 
+def _exact_osqp(eps: float) -> dict[str, Any]:
+    return {"solver": "osqp", "max_iter": 100_000, **_osqp(eps)}
+
+
 #: Controllers with a solver in the loop: (stopping tolerance of their default settings [-],
 #: the options that tighten it 10x and 100x). Every registered controller is either here or
 #: in ``NO_SOLVER``; a new one must be added to one of them.
 SOLVERS: dict[str, tuple[float, tuple[dict[str, Any], dict[str, Any]]]] = {
-    "mpc-qp": (1e-6, (_osqp(1e-7), _osqp(1e-8))),  # OSQP eps_abs = eps_rel
-    "nmpc-rti": (1e-4, (_osqp(1e-5), _osqp(1e-6))),  # OSQP on the RTI QP, polished
+    # DAQP (issue 24) ends on the exact minimiser of its active set (primal tolerance 1e-6 on
+    # the scaled rows): its answer is moved by solving the same QP on another path, the
+    # sparse QP with OSQP at 1e-8 and 1e-9
+    "mpc-qp": (1e-6, (_exact_osqp(1e-8), _exact_osqp(1e-9))),
+    "nmpc-rti": (1e-6, (_exact_osqp(1e-8), _exact_osqp(1e-9))),  # the RTI QP, condensed
     "nmpc-ipopt": (1e-8, ({"tol": 1e-9}, {"tol": 1e-10})),  # IPOPT tol
     "rmpc-lmi": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # Clarabel gap and feasibility
     "rmpc-offline": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # its offline sequence
@@ -175,10 +182,17 @@ def test_a_one_line_change_of_a_design_value_fails_the_lock(
         assert not _close(run.metrics[key], want, rtol), (key, run.metrics[key], want, rtol)
 
 
-def _write() -> None:
+def _write(only: list[str] | None = None) -> None:
+    """Write the lock; with ``only``, rewrite those controllers' entries and keep the rest."""
     from finroll.simulation.comparison import run_comparison
 
-    metrics = {scenario: current_metrics(scenario) for scenario in SCENARIOS}
+    if only:
+        metrics = {
+            scenario: {n: dict(r.metrics) for n, r in run_comparison(scenario, only).runs.items()}
+            for scenario in SCENARIOS
+        }
+    else:
+        metrics = {scenario: current_metrics(scenario) for scenario in SCENARIOS}
     sensitivity: dict[str, dict[str, dict[str, float]]] = {}
     for scenario in SCENARIOS:
         base = metrics[scenario]
@@ -217,11 +231,16 @@ def _write() -> None:
         "sensitivity": sensitivity,
         "rtol": rtol,
     }
+    if only:  # the other controllers' entries as they were
+        kept = _golden()
+        for part, scenario in ((p, sc) for p in out for sc in SCENARIOS):
+            kept[part][scenario].update(out[part][scenario])
+        out = kept
     GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"wrote {GOLDEN}")
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_behaviour_lock.py --write")
-    _write()
+    if sys.argv[1:2] != ["--write"]:
+        sys.exit("usage: python tests/test_behaviour_lock.py --write [CONTROLLER ...]")
+    _write(sys.argv[2:])

@@ -196,13 +196,20 @@ def check_output_file(path: str | Path, flag: str, stdout: bool = True) -> None:
 
 
 def weights_option(p: argparse.ArgumentParser) -> None:
-    """Add ``--weights paper|bryson|PATH`` (:func:`finroll.tuned.run_options` reads it)."""
+    """Add ``--weights paper|bryson|PATH`` and ``--allow-code`` (:func:`finroll.tuned.run_options`
+    reads them: a tuned.toml is data unless ``--allow-code`` is given)."""
     p.add_argument(
         "--weights",
         default=None,
         metavar="paper|bryson|PATH",
         help="weight set of every optimal controller, or a tuned.toml of options per "
         "controller (default: the scenario's, else each controller's)",
+    )
+    p.add_argument(
+        "--allow-code",
+        action="store_true",
+        help='let --weights import the module of a [controllers."module:Class"] table '
+        "(runs its code; only tables of the controllers run)",
     )
 
 
@@ -294,10 +301,44 @@ def memory_option(p: argparse.ArgumentParser) -> None:
 
 
 def figures_option(p: argparse.ArgumentParser) -> None:
-    """Add ``--figures png|svg``: the format of the report's figures."""
+    """Add ``--figures png|svg|html``: the format of the report's figures."""
     p.add_argument(
         "--figures",
-        choices=("png", "svg"),
+        choices=("png", "svg", "html"),
         default="png",
-        help="format of the report's figures (embedded in report.html, beside report.md)",
+        help="format of the report's figures (embedded in report.html, beside report.md); "
+        "html: report.html with interactive, zoomable figures, fully offline (needs plotly: "
+        'pip install "finroll[interactive]")',
     )
+
+
+def workers_option(p: argparse.ArgumentParser) -> None:
+    """Add ``--workers N``: local processes (default: all CPUs; 0: in this process)."""
+    p.add_argument(
+        "--workers",
+        type=integer_at_least(0),
+        default=None,
+        metavar="N",
+        help="local processes (default: all; 0: in this process)",
+    )
+
+
+#: ``--plot`` file suffix -> matplotlib format.
+PLOT_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def plot_format(path: str) -> str:
+    """The figure format of a ``--plot`` file by its suffix (``x.svg`` is SVG, not PNG bytes).
+
+    Raises
+    ------
+    UsageError
+        For another suffix, naming the ones allowed.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in PLOT_FORMATS:
+        raise UsageError(
+            f"--plot {path!r}: the suffix must be one of {', '.join(PLOT_FORMATS)} "
+            "(the figure's format)"
+        )
+    return PLOT_FORMATS[suffix]

@@ -24,9 +24,10 @@ from finroll.controllers.registry import make_controller
 from finroll.errors import FinrollError
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import SimResult, simulate
-from finroll.simulation.metrics import compute_metrics, metric_notes, timing_summary
-from finroll.simulation.outcome import FAILED, OK
+from finroll.simulation.numerical_warnings import NumericalWarnings
+from finroll.simulation.outcome import OK
 from finroll.simulation.run_size import DEFAULT_MEMORY_LIMIT_GB, check_run_size
+from finroll.simulation.runs import ControllerRun, evaluated_run, run_options_of, unfinished_run
 from finroll.variant_runs import controller_label, run_entries
 from finroll.variants import Variant
 
@@ -47,58 +48,6 @@ REFERENCE = "passive"
 
 
 @dataclass
-class ControllerRun:
-    """One controller's run on the scenario.
-
-    Attributes
-    ----------
-    name : str
-        The run's label: the registry name in a comparison, the config's label in a sweep.
-    result : SimResult or None
-        None when the controller could not be built (or, in a sweep, its run raised).
-    metrics, timing : dict
-        :func:`~finroll.simulation.metrics.compute_metrics` (against the passive run) and
-        :func:`~finroll.simulation.metrics.timing_summary`; NaN-filled when there is no result.
-    error : str or None
-        Why the controller could not be built or stopped early.
-    notes : dict of str to str
-        Why each NaN metric is NaN (:func:`~finroll.simulation.metrics.metric_notes`).
-    exception : BaseException or None
-        What was raised when there is no result (for the sweep's row), else None.
-    """
-
-    name: str
-    result: SimResult | None
-    metrics: dict[str, float] = field(default_factory=dict)
-    timing: dict[str, float] = field(default_factory=dict)
-    error: str | None = None
-    notes: dict[str, str] = field(default_factory=dict)
-    exception: BaseException | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def outcome(self) -> str:
-        """How the run ended: its result's outcome, or "failed" when it could not be built."""
-        return FAILED if self.result is None else self.result.outcome
-
-    @property
-    def event_time(self) -> float | None:
-        """When the run stopped early [s] (0 when it could not be built); None if it did not."""
-        return 0.0 if self.result is None else self.result.event_time
-
-    def to_dict(self) -> dict[str, Any]:
-        """Row of ``results.json``: name, outcome, when, metrics, timing, notes, error."""
-        return {
-            "controller": self.name,
-            "outcome": self.outcome,
-            "event_time_s": self.event_time,
-            "metrics": self.metrics,
-            "timing": self.timing,
-            "notes": self.notes,
-            "error": self.error,
-        }
-
-
-@dataclass
 class Comparison:
     """Every controller's run on one scenario, plus the passive reference.
 
@@ -115,6 +64,7 @@ class Comparison:
     resolved: ResolvedScenario
     runs: dict[str, ControllerRun]
     reference: SimResult
+    _reference_run: ControllerRun | None = field(default=None, repr=False, compare=False)
 
     @property
     def scenario(self) -> Scenario:
@@ -131,14 +81,40 @@ class Comparison:
         """True when every requested run went to its end (the reference may not have)."""
         return all(r.outcome == OK for r in self.runs.values())
 
+    def all_runs(self) -> dict[str, ControllerRun]:
+        """Every run by label, the passive reference first: what every output lists.
+
+        The reference is the requested ``passive`` when there is one, else its own run
+        (metrics against itself: roll reduction 0). The Summary table, ``metrics.csv``,
+        :meth:`to_dataframe`, the notebook view, :meth:`to_xarray` and the time series
+        all list these runs, so they agree on what a run is.
+        """
+        ref = self.runs.get(REFERENCE) or self.reference_run
+        return {REFERENCE: ref, **{n: r for n, r in self.runs.items() if n != REFERENCE}}
+
+    @property
+    def reference_run(self) -> ControllerRun:
+        """The passive reference as a run: its metrics against itself (made once)."""
+        if self._reference_run is None:
+            self._reference_run = evaluated_run(REFERENCE, self.reference, self.reference)
+        return self._reference_run
+
+    def provenance(self) -> dict[str, Any]:
+        """Where these runs came from (:func:`finroll.provenance.provenance`): version,
+        command, the scenario's seeds and each run's resolved options, passive first."""
+        from finroll.provenance import provenance
+
+        runs = self.all_runs()
+        return provenance(self.scenario, {n: r.options for n, r in runs.items()})
+
     def rows(self, plant: str | None = None) -> list[dict[str, Any]]:
-        """One tidy row per controller (:func:`finroll.simulation.frames.comparison_rows`)."""
+        """One tidy row per run, passive first (:func:`.frames.comparison_rows`)."""
         from finroll.simulation.frames import comparison_rows
 
         return comparison_rows(self, plant)
 
     def to_dataframe(self, plant: str | None = None) -> Any:
-        """The metrics as a tidy pandas DataFrame: a row per controller, told apart by the
+        """The metrics as a tidy pandas DataFrame: a row per run (passive first), told apart by the
         ``plant``, ``scenario``, ``seed`` and ``controller`` columns (``pandas.concat`` of
         several comparisons stays tidy). Needs pandas (``pip install "finroll[data]"``)."""
         import pandas as pd
@@ -221,13 +197,15 @@ def _run_one(
 
     ``strict`` (a comparison): a FinrollError of the build (a bad option or value) is raised;
     any other exception of the build (a missing solver, even a SystemExit) is the run's error;
-    the run itself needs no guard (the harness turns a controller's failure into the run's
-    outcome). Not strict (a sweep): every ``Exception`` of the build, the run or its
-    evaluation is the run's error; a ``BaseException`` that is not one (KeyboardInterrupt,
-    the SystemExit of a SIGTERM) is passed on.
+    the run needs no guard (the harness makes a controller's failure the run's outcome). Not
+    strict (a sweep): every ``Exception`` of the build, the run or its evaluation is the run's
+    error; a ``BaseException`` that is not one (KeyboardInterrupt, a SIGTERM's SystemExit)
+    is passed on. RuntimeWarnings go to the run's error or notes, never to stderr.
     """
+    seen = NumericalWarnings()
     try:
-        controller = request.build(resolved.problem)
+        with seen:
+            controller = request.build(resolved.problem)
     except KeyboardInterrupt:
         raise
     except BaseException as exc:
@@ -235,41 +213,26 @@ def _run_one(
         not_a_failure = not strict and not isinstance(exc, Exception)  # a SIGTERM's exit
         if user_error or not_a_failure:
             raise
-        error = f"{type(exc).__name__} in the build: {exc}"
-        return _not_run(request.label, "not built", error, exc, reference)
+        error = f"{type(exc).__name__} in the build: {exc}" + seen.suffix()
+        return unfinished_run(request.label, "not built", error, exc, reference)
     try:
-        result = simulate(
-            controller,
-            resolved,
-            estimator=request.estimator,
-            progress=progress,
-            memory_limit_gb=memory_limit_gb,
-        )
-        return _evaluated(request.label, result, reference)
+        with seen:
+            result = simulate(
+                controller,
+                resolved,
+                estimator=request.estimator,
+                progress=progress,
+                memory_limit_gb=memory_limit_gb,
+            )
+            options = run_options_of(controller, result)
+            run = evaluated_run(request.label, result, reference, options)
     except Exception as exc:
         if strict:
             raise
-        error = f"{type(exc).__name__}: {exc}"
-        return _not_run(request.label, "no result", error, exc, reference)
-
-
-def _evaluated(label: str, result: SimResult, reference: SimResult) -> ControllerRun:
-    return ControllerRun(
-        label,
-        result,
-        compute_metrics(result, reference=reference),
-        timing_summary(result),
-        result.error,
-        metric_notes(result, reference),
-    )
-
-
-def _not_run(
-    label: str, what: str, error: str, exc: BaseException, reference: SimResult
-) -> ControllerRun:
-    metrics = dict.fromkeys(compute_metrics(reference), math.nan)
-    notes = dict.fromkeys(metrics, f"{what}: {error}")
-    return ControllerRun(label, None, metrics, {}, error, notes, exc)
+        error = f"{type(exc).__name__}: {exc}" + seen.suffix()
+        return unfinished_run(request.label, "no result", error, exc, reference)
+    seen.add_to(run.notes)
+    return run
 
 
 def run_against_reference(
@@ -320,11 +283,13 @@ def run_against_reference(
     passive = make_controller(ref, resolved.problem)
     reference = simulate(passive, resolved, progress=tracker(ref), memory_limit_gb=memory_limit_gb)
     comparison = Comparison(resolved, {}, reference)
+    passive_options = run_options_of(passive, reference)
+    comparison._reference_run = evaluated_run(REFERENCE, reference, reference, passive_options)
     for i, request in enumerate(requests):
         if on_start is not None:
             on_start(i)
         if request.is_reference:
-            run = _evaluated(request.label, reference, reference)
+            run = evaluated_run(request.label, reference, reference, passive_options)
         else:
             run = _run_one(
                 request,
@@ -345,7 +310,7 @@ def run_comparison(
     controllers: str | type | Variant | Sequence[str | type | Variant],
     *,
     options: dict[str, dict[str, Any]] | None = None,
-    progress: Callable[[str, int, int], Any] | None = None,
+    progress: bool | Callable[[str, int, int], Any] | None = None,
     memory_limit_gb: float = DEFAULT_MEMORY_LIMIT_GB,
 ) -> Comparison:
     """Run ``controllers`` on ``scenario`` and compute their metrics.
@@ -363,8 +328,10 @@ def run_comparison(
         Options per controller label, passed to ``make_controller`` (a variant's own options
         are laid over them); an optimal controller whose options set no ``weights`` takes
         the scenario's ``[controller] weights`` from its problem (``problem.default_weights``).
-    progress : callable, optional
-        ``progress(controller, done_steps, total_steps)``.
+    progress : bool or callable, optional
+        True: a ``tqdm.auto`` bar of simulated steps per run (a widget in Jupyter,
+        :func:`finroll.progress.notebook_reporter`); a callable is called as
+        ``progress(controller, done_steps, total_steps)``; None or False: no progress.
     memory_limit_gb : float [GB]
         Refuse a comparison whose runs would need more memory together
         (:func:`~finroll.simulation.run_size.check_run_size`).
@@ -382,6 +349,10 @@ def run_comparison(
     runs = len(by_label) + (ref not in by_label or not plain[ref])
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
     chosen = {n: o for n, (_, o, _) in by_label.items()}
+    from finroll.controllers.registry import check_run_options
+
+    # a misspelt option fails here, before any run
+    check_run_options(chosen, {n: c for n, (c, _, _) in by_label.items()})
     requests = [
         RunRequest(
             name,
@@ -392,4 +363,8 @@ def run_comparison(
         )
         for name, (c, _, estimator) in by_label.items()
     ]
-    return run_against_reference(resolved, requests, progress=progress)
+    if progress is True:
+        from finroll.progress import notebook_reporter
+
+        progress = notebook_reporter()
+    return run_against_reference(resolved, requests, progress=progress or None)

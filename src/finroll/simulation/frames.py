@@ -153,13 +153,21 @@ def to_xarray(result: SimResult) -> Any:
 
 
 def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[dict[str, Any]]:
-    """One tidy row per controller: who, where, how it ended, every metric and timing.
+    """One tidy row per run, the passive reference first: who, where, how it ended, every
+    metric and timing.
 
     Columns: ``plant`` (default: the scenario's preset), ``scenario``, ``seed`` (``[sea] seed``;
     0 for a regular or no sea, which draw nothing), ``controller``, ``outcome``,
     ``event_time_s``, the metrics and timing figures (units in their names),
-    ``error_message`` (why it stopped early).
+    ``error_message`` (why it stopped early), then the provenance: ``finroll_version`` and
+    ``options_json`` (the run's resolved options,
+    :func:`finroll.provenance.controller_options`, as JSON text) and ``command`` (the
+    ``finroll`` command line; empty from Python).
     """
+    from finroll import __version__
+    from finroll.io import dumps_strict
+    from finroll.provenance import command_line
+
     rs = comparison.resolved
     who = {"plant": plant or rs.plant_preset, "scenario": rs.name, "seed": rs.sea_seed}
     return [
@@ -171,8 +179,11 @@ def comparison_rows(comparison: Comparison, plant: str | None = None) -> list[di
             **run.metrics,
             **run.timing,
             "error_message": run.error or "",
+            "finroll_version": __version__,
+            "options_json": dumps_strict(run.options),
+            "command": command_line() or "",
         }
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
 
 
@@ -213,11 +224,11 @@ def result_html(result: SimResult) -> str:
 
 
 def comparison_html(comparison: Comparison) -> str:
-    """The notebook view of a comparison: one row per controller against passive."""
+    """The notebook view of a comparison: one row per run, passive (the reference) first."""
     rs = comparison.resolved
     rows: list[list[Any]] = [
         [name, run.outcome, *(run.metrics.get(k, math.nan) for k, _ in _SHOWN)]
-        for name, run in comparison.runs.items()
+        for name, run in comparison.all_runs().items()
     ]
     title = html.escape(f"Comparison on {rs.name} ({rs.duration:g} s, plant {rs.plant_preset})")
     return f"<b>{title}</b>{_table(['controller', 'outcome', *(t for _, t in _SHOWN)], rows)}"

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +32,15 @@ from finroll.sweep.backends import (
     check_scheduler_address,
 )
 from finroll.sweep.config import SweepConfig, load_sweep_config
-from finroll.sweep.plan import Run, Task, axis_sizes, count_runs, group_tasks, plan_runs
+from finroll.sweep.plan import (
+    Run,
+    Task,
+    axis_sizes,
+    count_runs,
+    group_tasks,
+    longest_first,
+    plan_runs,
+)
 from finroll.sweep.progress import Progress
 from finroll.sweep.store import ResultStore, default_format, write_table
 from finroll.sweep.summary import SUMMARY_FILES, write_summary
@@ -162,7 +170,7 @@ def _backend(
     run_timeout: float | None,
 ) -> Backend:
     if client is not None or scheduler is not None:
-        return DaskBackend(scheduler, client)
+        return DaskBackend(scheduler, client, run_timeout)
     if workers == 0:
         return SerialBackend(run_timeout)
     return ProcessBackend(workers, start_method, run_timeout)
@@ -196,6 +204,7 @@ def run_campaign(
     run_timeout: float | None = None,
     max_runs: int = MAX_RUNS,
     task_runs: int | None = None,
+    run_cost: Mapping[str, float] | None = None,
 ) -> CampaignReport:
     """Run every run of ``config`` that ``out`` does not hold yet.
 
@@ -228,12 +237,16 @@ def run_campaign(
     run_timeout : float, optional
         Time limit of each run [s] (controller build and simulation); default the config's
         ``campaign.run_timeout_s``; none when both are None. A run past it fails with
-        ``RunTimeoutError``. Not enforced on Dask.
+        ``RunTimeoutError`` (on Dask too: each task then runs in child interpreters of its
+        worker, :mod:`finroll.sweep.isolated`).
     max_runs : int
         Refuse a campaign of more runs (:data:`MAX_RUNS`).
     task_runs : int, optional
         At most this many runs per work unit (:func:`~finroll.sweep.plan.group_tasks`);
         default: every controller of a scenario point in one.
+    run_cost : mapping, optional
+        Controller name -> time per simulated second [s/s]: the work units start longest
+        first (:func:`~finroll.sweep.plan.longest_first`); default: plan order.
 
     Returns
     -------
@@ -281,7 +294,10 @@ def run_campaign(
         )
         try:
             if be is not None:
-                _execute(be, group_tasks(todo, task_runs), store, bar, on_row)
+                tasks = group_tasks(todo, task_runs)
+                if run_cost:
+                    tasks = longest_first(tasks, run_cost)
+                _execute(be, tasks, store, bar, on_row)
         finally:
             bar.close()
             if isinstance(be, DaskBackend):
@@ -315,18 +331,36 @@ def _execute(
     bar: Progress,
     on_row: Callable[[dict[str, Any]], Any] | None,
 ) -> None:
+    def keep(rows: list[dict[str, Any]]) -> None:
+        for row in rows:
+            store.append(row)
+            if on_row is not None:
+                on_row(row)
+        bar.update(len(rows), failed=sum(1 for r in rows if r.get("status") != "ok"))
+
+    if isinstance(be, SerialBackend):  # runs in this process: a crash takes it down
+        be.attach(
+            lambda task, run: store.set_in_flight(_crash_rows(task, run)), lambda r: keep([r])
+        )
     outcomes = be.results(tasks)
     try:
         for runs, outcome in outcomes:
             if isinstance(outcome, BaseException):
                 message = f"{type(outcome).__name__}: {outcome}"
-                rows = [failed_row(r, message) for r in runs]
+                keep([failed_row(r, message) for r in runs])
             else:
-                rows = outcome
-            for row in rows:
-                store.append(row)
-                if on_row is not None:
-                    on_row(row)
-            bar.update(len(rows), failed=sum(1 for r in rows if r.get("status") != "ok"))
+                keep(outcome)
     finally:
         outcomes.close()  # type: ignore[attr-defined]
+
+
+def _crash_rows(task: Task, run: Run | None) -> list[dict[str, Any]]:
+    """The rows of ``run`` (None: of the task's passive reference, every run of the task)
+    should the campaign process die while it runs (``--workers 0``)."""
+    why = (
+        "WorkerDiedError: the campaign process died while running this run in it (--workers "
+        "0; a crash in the run?)"
+    )
+    if run is None:
+        return [failed_row(r, f"passive reference: {why}") for r in task.runs]
+    return [failed_row(run, why)]

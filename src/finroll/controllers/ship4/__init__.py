@@ -4,5 +4,6 @@
 (their base class), :mod:`.common` (Nomoto model, heading PID law, LQ, band-separation
 filters), and one module per formulation: :mod:`.autopilot` (``heading-pid``), :mod:`.lq`
 (``heading-lq``, ``rrd-lq``), :mod:`.fins` (``fins-lq``), :mod:`.mpc` (``rrd-mpc``,
-``rrd-fins-mpc``); :mod:`.checker` is their conformance check.
+``rrd-fins-mpc``), :mod:`.nmpc` (``rrd-nmpc``); :mod:`finroll.controllers.catalog` lists them
+and :mod:`.checker` is their conformance check.
 """

@@ -18,9 +18,8 @@ grid of one scenario spreads over the workers, slowest controllers first.
 
 from __future__ import annotations
 
-import dataclasses
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -38,13 +37,28 @@ from finroll.studies.tuning.fronts import (
     summarize_point,
 )
 from finroll.studies.tuning.knobs import EffortKnob, knob_for
+from finroll.studies.tuning.spec import (
+    TuneResult,
+    TuneSpec,
+    check_tune_size,
+    seeds_of,
+    tune_variants,
+)
 from finroll.sweep import SweepConfig, read_results, run_campaign, sweep_config_from_dict
-from finroll.variants import Variant, check_unique, parse_variant
+from finroll.variants import Variant
 
 #: What a sweep entry of a tune is built from: (controller, options, estimator).
 Entry = tuple[str, dict[str, Any], str | None]
 
-__all__ = ["CAMPAIGNS", "SLOWEST_FIRST", "TuneResult", "TuneSpec", "run_tune", "tune_variants"]
+__all__ = [
+    "CAMPAIGNS",
+    "SLOWEST_FIRST",
+    "TuneResult",
+    "TuneSpec",
+    "check_tune_size",
+    "run_tune",
+    "tune_variants",
+]
 
 #: The folders of the two campaigns inside ``OUT`` (kept when the report is rewritten).
 CAMPAIGNS = ("train", "heldout")
@@ -59,77 +73,6 @@ SLOWEST_FIRST = (
     "pid",
     "phase-lead",
 )
-
-
-@dataclass(frozen=True)
-class TuneSpec:
-    """What to tune, and on what.
-
-    Attributes
-    ----------
-    scenario : str
-        Shipped scenario name or TOML path.
-    controllers : tuple of str or Variant
-        Controllers with an effort knob: registry names or :class:`~finroll.variants.Variant`
-        entries (``"label=name[option=value;estimator=kalman]"`` text is read as one), whose
-        options and estimator are held fixed while the knob is swept.
-    seeds : tuple of int, optional
-        Training wave seeds (irregular seas only); None: 1, 2, 3.
-    held_out_seeds : tuple of int, optional
-        Evaluation seeds (irregular seas only), disjoint from ``seeds``; None: 11, 12, 13.
-    budget_rms_fin_deg : float, optional
-        RMS fin angle budget [deg] for ``at_budget`` and ``tuned.toml``.
-    duration_s, transient_s : float, optional
-        Override the scenario's run length and transient [s] (short looks, tests).
-    points : int, optional
-        Thin every knob grid to this many points (evenly over its range).
-    estimator : str, optional
-        The estimator of every entry that names none (None: the scenario's).
-    """
-
-    scenario: str
-    controllers: tuple[str | Variant, ...]
-    seeds: tuple[int, ...] | None = None
-    held_out_seeds: tuple[int, ...] | None = None
-    budget_rms_fin_deg: float | None = None
-    duration_s: float | None = None
-    transient_s: float | None = None
-    points: int | None = None
-    estimator: str | None = None
-
-
-@dataclass
-class TuneResult:
-    """The outcome of :func:`run_tune`.
-
-    Attributes
-    ----------
-    data : dict
-        The JSON document: ``scenario``, ``authority_bound_pct`` and per entry (by label)
-        ``controller``, ``estimator``, ``options`` (held fixed), ``knob``, ``front``, ``best``,
-        ``at_budget``.
-    tuned : dict of str to dict
-        Label -> the table of its chosen point in ``tuned.toml``: ``controller`` (when the
-        label is not the controller's name), ``estimator`` (when set) and the options.
-    failed : list of str
-        One line per point that had a run not end ok (left out of the fronts).
-    dropped : dict of str to list
-        Label -> the knob values the Pareto filter dropped.
-    dominated : dict of str to list
-        Label -> ``(knob value, dropped point, the front point that beats it)`` on the
-        training seeds (per-seed values included), for telling an overdriven knob from a tie
-        on a saturation plateau (:func:`finroll.report.paired.dropped_notes`).
-    ran, stored : int
-        Runs executed now, and reused from ``OUT``.
-    """
-
-    data: dict[str, Any]
-    tuned: dict[str, dict[str, Any]]
-    failed: list[str] = field(default_factory=list)
-    dropped: dict[str, list[float]] = field(default_factory=dict)
-    dominated: dict[str, list[tuple[float, dict, dict | None]]] = field(default_factory=dict)
-    ran: int = 0
-    stored: int = 0
 
 
 def _label(name: str, knob: str, value: float) -> str:
@@ -191,17 +134,6 @@ def _campaign(cfg: SweepConfig, out: Path, run: dict[str, Any], result: TuneResu
     return read_results(out, cfg)
 
 
-def _seeds(spec: TuneSpec) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    train = spec.seeds or (1, 2, 3)
-    held = spec.held_out_seeds or (11, 12, 13)
-    common = sorted(set(train) & set(held))
-    if common:
-        raise FinrollError(
-            f"--held-out-seeds: {common} also in --seeds; held-out seeds must be new waves"
-        )
-    return train, held
-
-
 @dataclass(frozen=True)
 class _Evaluation:
     """How a point chosen on the training front is reported: its held-out numbers."""
@@ -236,25 +168,6 @@ def _seed_figures(h: dict[str, Any]) -> dict[str, Any]:
     """The RMS-based roll reduction, the standard errors and the per-seed values of a point."""
     keys = ("rms_roll_reduction_pct", *SE_KEYS.values(), "per_seed")
     return {k: h[k] for k in keys if k in h}
-
-
-def tune_variants(spec: TuneSpec) -> list[Variant]:
-    """The entries of ``spec`` as variants (``spec.estimator`` where one names none), checked:
-    labels distinct, each with an effort knob that its options leave free."""
-    out = []
-    for c in spec.controllers:
-        v = c if isinstance(c, Variant) else parse_variant(c, "--controllers")
-        knob = knob_for(v.controller)
-        if knob.name in v.options_dict:
-            raise FinrollError(
-                f"--controllers: {v.name!r} sets {knob.name}, the effort knob finroll tune "
-                "sweeps: leave it out"
-            )
-        if v.estimator is None and spec.estimator is not None:
-            v = dataclasses.replace(v, estimator=spec.estimator, label=v.name)
-        out.append(v)
-    check_unique(out)
-    return out
 
 
 def _knob_options(knob: EffortKnob, variant: Variant, value: float) -> dict[str, Any]:
@@ -310,12 +223,14 @@ def run_tune(
             f"--seeds: scenario {spec.scenario!r} has a {base.sea.type!r} sea, not a spectrum: "
             "its runs have no wave seeds (training and evaluation are the same runs)"
         )
-    train_seeds, held_seeds = _seeds(spec) if irregular else (None, None)
-    resolved = base.resolve()
     variants = {v.name: v for v in tune_variants(spec)}
+    knobs = {name: knob_for(v.controller) for name, v in variants.items()}
+    if irregular:  # counted before any seed is listed
+        check_tune_size(spec, sum(len(k.grid(True, spec.points)) for k in knobs.values()))
+    train_seeds, held_seeds = seeds_of(spec) if irregular else (None, None)
+    resolved = base.resolve()
     slow = (*SLOWEST_FIRST, *(v.controller for v in variants.values()))
     order = sorted(variants.values(), key=lambda v: (slow.index(v.controller), v.estimator is None))
-    knobs = {name: knob_for(v.controller) for name, v in variants.items()}
     entries: dict[str, Entry] = {}
     value_of: dict[str, tuple[str, float]] = {}
     for variant in order:
@@ -378,6 +293,13 @@ def run_tune(
             at_budget = ctx.point(budget_point(fronts[name], spec.budget_rms_fin_deg), knob_name)
             if at_budget is not None:
                 at_budget["budget_rms_fin_deg"] = spec.budget_rms_fin_deg
+            elif fronts[name]:
+                least = min(p["rms_fin_deg"] for p in fronts[name])
+                result.over_budget.append(
+                    f"{name}: no point of its front within --budget-rms-fin-deg "
+                    f"{spec.budget_rms_fin_deg:g} (its least RMS fin angle is {least:.3g} deg); "
+                    "left out of tuned.toml"
+                )
         chosen = at_budget if spec.budget_rms_fin_deg is not None else best
         if chosen is not None:
             result.tuned[name] = _tuned_table(variant, dict(chosen["options"]))
