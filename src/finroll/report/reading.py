@@ -169,7 +169,7 @@ def compare_line(comparison: Comparison) -> str:
         if r.outcome == "ok"
         else f"{n} {r.outcome}"
         for n, r in comparison.runs.items()
-        if n != "passive"
+        if n != comparison.reference_name
     ]
     text = f"{sc.name} ({sc.duration:g} s): roll reduction " + (", ".join(parts) or "-")
     bound = authority_bound(comparison.resolved, comparison.reference)
@@ -179,7 +179,7 @@ def compare_line(comparison: Comparison) -> str:
             sized = _sized_presets(sc.name)
             text += " (the fins lack authority" + (f": try {sized[0]})" if sized else ")")
     rms = comparison.reference_run.metrics.get("rms_roll_ss_deg", math.nan)
-    return text + f"; passive RMS roll {rms:.3g} deg after the transient"
+    return text + f"; {comparison.reference_name} RMS roll {rms:.3g} deg after the transient"
 
 
 def run_line(comparison: Comparison, name: str) -> str:
@@ -192,7 +192,8 @@ def run_line(comparison: Comparison, name: str) -> str:
     m = run.metrics
     ref = comparison.reference_run.metrics.get("rms_roll_ss_deg", math.nan)
     return (
-        f"{head}: RMS roll {m['rms_roll_ss_deg']:.3g} deg after the transient (passive "
+        f"{head}: RMS roll {m['rms_roll_ss_deg']:.3g} deg after the transient "
+        f"({comparison.reference_name} "
         f"{ref:.3g} deg), roll reduction {_pct(m['roll_reduction_pct'])}, max fin "
         f"{m['max_fin_deg']:.3g} deg, at the fin limit {m['time_at_angle_limit_pct']:.2g} % "
         "of the time"

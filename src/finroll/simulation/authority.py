@@ -170,9 +170,11 @@ class AuthorityBound:
 def authority_bound(resolved: ResolvedScenario, reference: SimResult) -> AuthorityBound | None:
     """The regular-wave bound on a regular sea, else the any-sea bound from the passive run.
 
-    None when the passive reference did not go to its end or has no roll after the transient.
+    None when the passive reference did not go to its end or has no roll after the transient,
+    and on the container ship (``family == "ship4"``: the 1-DOF fin bound does not apply there;
+    its report gives the rudder's Poisson limit instead).
     """
-    if not reference.ok:
+    if not reference.ok or getattr(resolved, "family", "roll") == "ship4":
         return None
     truth = resolved.truth
     fin = fin_authority(truth, 1.0)
