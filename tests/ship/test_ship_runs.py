@@ -134,3 +134,22 @@ def test_run_refuses_a_ship_controller_on_the_1dof_plant_in_one_line(capsys) -> 
     assert main(["run", "--scenario", "paper", "--controller", "rrd-lq"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "4-DOF container ship" in err[0]
+
+
+def test_a_sweep_reuses_the_reference_run_only_for_the_scenarios_own_reference() -> None:
+    """On the ship the reference is heading-pid: a plain heading-pid entry reuses its run, a
+    plain passive entry does not (it is its own run, refused on this plant in one line)."""
+    from types import SimpleNamespace
+
+    from finroll.sweep.worker import _request
+
+    def run(controller: str, options=(), estimator=None):
+        entry = SimpleNamespace(
+            label=controller, controller=controller, options=options, estimator=estimator
+        )
+        return SimpleNamespace(entry=entry)
+
+    assert _request(run("heading-pid"), "heading-pid").is_reference
+    assert not _request(run("passive"), "heading-pid").is_reference
+    assert not _request(run("heading-pid", (("kp", 1.0),)), "heading-pid").is_reference
+    assert _request(run("passive"), "passive").is_reference
