@@ -36,6 +36,8 @@ def test_every_shipped_scenario_loads_and_round_trips(name):
     assert s.n_steps * s.Ts == pytest.approx(s.duration, rel=1e-12)
     assert scenario_from_dict(s.to_dict()) == s  # the dict form loses nothing
     hash(s)  # frozen and hashable: usable as a cache key
+    if s.family == "ship4":  # the container ship's seas: tests/ship/test_ship_runs.py
+        return
     sea = s.make_sea()
     kind = {"none": type(None), "regular": RegularWave, "spectrum": IrregularSea}[s.sea.type]
     assert isinstance(sea, kind)
