@@ -140,7 +140,7 @@ def results_json(comparison: Comparison) -> dict[str, Any]:
         "provenance": comparison.provenance(),
         "scenario": comparison.scenario.to_dict(),
         "reference": {
-            "controller": "passive",
+            "controller": comparison.reference_name,
             "outcome": ref.outcome,
             "event_time_s": ref.event_time,
             "error": ref.error,
@@ -166,14 +166,15 @@ def comparison_document(
     """The comparison as a :class:`Document` (tables, figures as PNG or SVG, errors)."""
     sc = comparison.scenario
     doc = Document(title or f"finroll comparison: {sc.name}", figure_format=figure_format)
+    ref = comparison.reference_name
     description = sc.description.rstrip()
     if description and description[-1] not in ".!?":
         description += "."  # "..., 30 min." then "Duration 1800 s", not "30 min Duration"
     doc.paragraph(
         f"{description} Duration {sc.duration:g} s, sample time {sc.Ts:g} s; "
         f"'after transient' means t >= {sc.transient:g} s. Roll reduction is "
-        "100 (1 - std(phi) / std(phi_passive)) after the transient, on the same waves (the "
-        "mean roll, a list, removed); the RMS-based one is 100 (1 - rms / rms_passive). "
+        f"100 (1 - std(phi) / std(phi_{ref})) after the transient, on the same waves (the "
+        f"mean roll, a list, removed); the RMS-based one is 100 (1 - rms / rms_{ref}). "
         f"Estimator: {_estimators(comparison)}; sensors: "
         f"{'as in [sensors]' if sc.sensors is not None else 'perfect'}; command delay: "
         f"{sc.controller.command_delay}."
@@ -185,13 +186,19 @@ def comparison_document(
     doc.heading("Summary")
     header = ["controller", "outcome", *(t for _, t in SUMMARY_COLUMNS)]
     doc.table(header, summary_rows(comparison))
+    ship = comparison.resolved.family == "ship4"
+    if ship:
+        from finroll.report.ship import actuator_tables, rudder_limit_section
+
+        actuator_tables(doc, comparison)
+        rudder_limit_section(doc, comparison)
     problems = comparison.problems()
     if problems:
         doc.heading("Runs that stopped early")
         doc.paragraph(
             "A run that failed, capsized or diverged has no performance figures (a dash above, "
             "null in results.json): numbers from a truncated run are not comparable. When the "
-            "passive reference stopped early, no roll reduction is defined."
+            "reference stopped early, no roll reduction is defined."
         )
         doc.bullets(problems)
     results = {n: r.result for n, r in comparison.runs.items() if r.result is not None}
@@ -202,7 +209,16 @@ def comparison_document(
             plot_wave_moment(comparison.reference),
             "Wave roll moment tau_d (identical for every controller).",
         )
-        shown = {"passive": comparison.reference, **results}
+        if ship:
+            from finroll.report.ship import plot_ship_series
+
+            doc.figure(
+                "ship_series.png",
+                plot_ship_series(comparison.results()),  # type: ignore[arg-type]
+                "Heading error, rudder angle (with its limit), roll and fin angle of the "
+                "reference and every controller.",
+            )
+        shown = {comparison.reference_name: comparison.reference, **results}
         doc.figure(
             "time_series.png",
             plot_time_series(shown),
@@ -213,7 +229,7 @@ def comparison_document(
         doc.figure(
             "time_series_zoom.png",
             plot_time_series(shown, window=(t0, t1)),
-            f"The same, zoomed on {t0:g}-{t1:g} s (about the largest passive roll after the "
+            f"The same, zoomed on {t0:g}-{t1:g} s (about the reference's largest roll after the "
             "transient): the individual swings and fin strokes.",
         )
         doc.figure(
@@ -283,6 +299,8 @@ def _authority_section(doc: Document, comparison: Comparison) -> None:
     """Each controller's roll reduction against the fin-authority bound (regular sea only)."""
     from finroll.simulation.authority import regular_sea_bound_pct
 
+    if comparison.resolved.family != "roll":  # the ship's limit is its rudder's zero
+        return
     bound = regular_sea_bound_pct(comparison.resolved)
     if bound is None:
         return

@@ -130,9 +130,16 @@ class Comparison:
         parts = [r.to_xarray().assign_coords(controller=[n]) for n, r in self.results().items()]
         return xr.concat(parts, "controller", join="outer")
 
+    @property
+    def reference_name(self) -> str:
+        """The reference run's controller: ``passive`` (``heading-pid`` on the container
+        ship, :attr:`ResolvedScenario.reference <finroll.scenario.ResolvedScenario.reference>`)."""
+        return self.resolved.reference
+
     def results(self) -> dict[str, SimResult]:
-        """Every run with a result by its label, the passive reference first (as "passive")."""
-        out = {REFERENCE: self.reference}
+        """Every run with a result by its label, the reference first (as
+        :attr:`reference_name`, ``"passive"`` on the 1-DOF plant)."""
+        out = {self.reference_name: self.reference}
         out.update({n: r.result for n, r in self.runs.items() if r.result is not None})
         return out
 
@@ -148,8 +155,9 @@ class Comparison:
         the requested runs: every roll reduction is then null.
         """
         out = [f"{name}: {run.error}" for name, run in self.runs.items() if run.outcome != OK]
-        if not self.reference.ok and REFERENCE not in self.runs:
-            out.append(f"passive reference: {self.reference.error}; every roll reduction is null")
+        ref = self.reference_name
+        if not self.reference.ok and ref not in self.runs:
+            out.append(f"{ref} reference: {self.reference.error}; every roll reduction is null")
         return out
 
 
@@ -271,10 +279,9 @@ def run_against_reference(
 
     if on_start is not None:
         on_start(None)
-    passive = make_controller(REFERENCE, resolved.problem)
-    reference = simulate(
-        passive, resolved, progress=tracker(REFERENCE), memory_limit_gb=memory_limit_gb
-    )
+    ref = resolved.reference  # passive; the heading autopilot on the container ship
+    passive = make_controller(ref, resolved.problem)
+    reference = simulate(passive, resolved, progress=tracker(ref), memory_limit_gb=memory_limit_gb)
     comparison = Comparison(resolved, {}, reference)
     passive_options = run_options_of(passive, reference)
     comparison._reference_run = evaluated_run(REFERENCE, reference, reference, passive_options)
@@ -337,8 +344,9 @@ def run_comparison(
     """
     resolved = resolve_scenario(scenario)
     by_label = run_entries(controllers, options or {})
-    plain = {n: c == REFERENCE and not o and e is None for n, (c, o, e) in by_label.items()}
-    runs = len(by_label) + (REFERENCE not in by_label or not plain[REFERENCE])
+    ref = resolved.reference  # passive; the heading autopilot on the container ship
+    plain = {n: c == ref and not o and e is None for n, (c, o, e) in by_label.items()}
+    runs = len(by_label) + (ref not in by_label or not plain[ref])
     check_run_size(resolved.duration, resolved.Ts, runs, memory_limit_gb)
     chosen = {n: o for n, (_, o, _) in by_label.items()}
     from finroll.controllers.registry import check_run_options
