@@ -521,3 +521,47 @@ def test_every_knob_grid_is_the_one_docs_tuning_md_states() -> None:
                 steps = np.diff(np.log10(grid))
                 assert np.allclose(steps, steps[0], atol=5e-3), (name, grid)
     assert seen == set(KNOBS)  # every tunable controller has its row
+
+
+def test_seeds_of_defaults_and_the_overlap_it_names() -> None:
+    from finroll.errors import FinrollError
+    from finroll.studies.tuning import TuneSpec
+    from finroll.studies.tuning.spec import seeds_of
+
+    assert seeds_of(TuneSpec("ss6", ("lqr",))) == ((1, 2, 3), (11, 12, 13))
+    five = TuneSpec("ss6", ("lqr",), seeds=(1, 2, 3, 4, 5), held_out_seeds=(5, 4, 3, 2, 1))
+    with pytest.raises(FinrollError, match=r"5 seed\(s\) also in --seeds \(1, 2, 3, 4, 5\);"):
+        seeds_of(five)
+    six = TuneSpec("ss6", ("lqr",), seeds=tuple(range(1, 7)), held_out_seeds=tuple(range(1, 8)))
+    with pytest.raises(
+        FinrollError, match=r"6 seed\(s\) also in --seeds \(1, 2, 3, 4, 5, \.\.\.\)"
+    ):
+        seeds_of(six)
+
+
+def test_check_tune_size_counts_points_times_seeds_against_the_cap() -> None:
+    from finroll.errors import FinrollError
+    from finroll.studies.tuning import TuneSpec, check_tune_size
+
+    default = TuneSpec("ss6", ("lqr",))  # 3 training and 3 held-out seeds by default
+    assert check_tune_size(default, 10, max_runs=30) == 30  # at the cap: allowed
+    with pytest.raises(FinrollError, match=r"^--seeds: 30 training runs \(10 knob points x 3"):
+        check_tune_size(default, 10, max_runs=29)
+    two = TuneSpec("ss6", ("lqr",), seeds=(1, 2), held_out_seeds=(11, 12, 13, 14))
+    assert check_tune_size(two, 7, max_runs=28) == 14  # 7 x 2 training runs
+    with pytest.raises(FinrollError, match=r"^--held-out-seeds: up to 28 held-out runs"):
+        check_tune_size(two, 7, max_runs=27)
+
+
+def test_tune_variants_give_the_tune_estimator_only_to_entries_without_one() -> None:
+    from finroll.studies.tuning import TuneSpec
+    from finroll.studies.tuning.spec import tune_variants
+
+    entries = ("lqr", "kf=mpc-qp[estimator=ekf]")
+    given = tune_variants(TuneSpec("ss6", entries, estimator="kalman"))
+    assert [(v.name, v.controller, v.estimator) for v in given] == [
+        ("lqr", "lqr", "kalman"),
+        ("kf", "mpc-qp", "ekf"),
+    ]
+    plain = tune_variants(TuneSpec("ss6", entries))
+    assert [(v.name, v.estimator) for v in plain] == [("lqr", None), ("kf", "ekf")]

@@ -97,6 +97,14 @@ class TuneResult:
 
 
 def seeds_of(spec: TuneSpec) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The training and held-out seeds of ``spec`` (defaults 1-3 and 11-13).
+
+    Raises
+    ------
+    FinrollError
+        When the two share a seed (the first five common seeds named): a held-out seed must
+        be a wave the choice was not made on.
+    """
     train = tuple(spec.seeds or (1, 2, 3))
     held = tuple(spec.held_out_seeds or (11, 12, 13))
     common = sorted(set(train) & set(held))
