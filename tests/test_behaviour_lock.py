@@ -105,7 +105,7 @@ def current_metrics(
     from finroll.simulation.comparison import run_comparison
 
     if names is None:
-        names = [name for name, ok in available().items() if ok]
+        names = [name for name, ok in available("roll").items() if ok]
     unknown = set(names) - NO_SOLVER - set(SOLVERS)
     assert not unknown, f"add {sorted(unknown)} to SOLVERS or NO_SOLVER of the behaviour lock"
     comparison = run_comparison(scenario, names, options=options)
@@ -254,7 +254,7 @@ def _add() -> None:
     from finroll.controllers.registry import available
 
     held = _golden()["metrics"][SCENARIOS[0]]
-    new = [n for n, ok in available().items() if ok and n not in held]
+    new = [n for n, ok in available("roll").items() if ok and n not in held]
     if not new:
         print("nothing to add")
         return

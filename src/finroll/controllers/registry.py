@@ -8,6 +8,13 @@ Besides the built-ins, the registry holds every controller that an installed pac
 in the entry-point group :data:`ENTRY_POINT_GROUP` (``finroll.controllers``; read with
 ``importlib.metadata.entry_points`` when this module is imported, so in every sweep worker
 too), and :func:`spec` accepts any ``"package.module:Class"`` (docs/writing-a-controller.md).
+
+Each spec names the plant family its controller is for (:data:`PLANTS`): ``"roll"``, the 1-DOF
+fin-roll plant of :mod:`finroll.plant` (every controller so far), or ``"ship4"``, the 4-DOF
+container ship of :mod:`finroll.plant.son_nomoto` (the rudder-roll and heading controllers of
+:mod:`finroll.controllers.ship4`). :func:`make_controller` refuses a controller on a problem
+of another family in one line, and :func:`names_for` lists one family's controllers (what the
+conformance check and the behaviour lock run on that family's problems).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from finroll.controllers.base import Controller, ControlProblem
+from finroll.controllers.catalog import ROLL_CONTROLLERS, SHIP_CONTROLLERS
 from finroll.controllers.plugin_options import check_option_names, constructor_options
 from finroll.controllers.robust_specs import ROBUST_SPECS
 from finroll.errors import FinrollError, UnknownNameError
@@ -41,6 +49,7 @@ __all__ = [
     "load_plugins",
     "loadable",
     "make_controller",
+    "names_for",
     "register",
     "spec",
     "static_docstring",
@@ -48,6 +57,8 @@ __all__ = [
 
 #: The entry-point group in which installed packages declare their controllers.
 ENTRY_POINT_GROUP = "finroll.controllers"
+#: The plant families a controller can be for: the 1-DOF fin-roll plant, the 4-DOF ship.
+PLANTS = ("roll", "ship4")
 #: ``exported:DIR`` names the C library that ``finroll export`` wrote into DIR.
 _EXPORTED = "exported:"
 
@@ -68,6 +79,8 @@ class ControllerSpec:
         Importable modules the controller needs.
     plugin : str
         The installed distribution that declared it (``""`` for a built-in).
+    plant : {"roll", "ship4"}
+        The plant family it controls (:data:`PLANTS`); a plugin's is ``"roll"``.
     """
 
     name: str
@@ -75,6 +88,11 @@ class ControllerSpec:
     summary: str
     requires: tuple[str, ...] = ()
     plugin: str = ""
+    plant: str = "roll"
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant = {self.plant!r}: must be one of {', '.join(PLANTS)}")
 
     def missing(self) -> list[str]:
         """Required modules that are not importable here."""
@@ -249,9 +267,34 @@ def load_plugins() -> list[str]:
     return added
 
 
-def available() -> dict[str, bool]:
-    """Every registered name and whether its required modules are importable."""
-    return {name: not s.missing() for name, s in REGISTRY.items()}
+def available(plant: str | None = None) -> dict[str, bool]:
+    """Every registered name (of plant family ``plant``, or all) and whether its required
+    modules are importable."""
+    return {name: not s.missing() for name, s in REGISTRY.items() if plant in (None, s.plant)}
+
+
+def names_for(plant: str) -> list[str]:
+    """The registered controllers of plant family ``plant`` (:data:`PLANTS`), in order."""
+    if plant not in PLANTS:
+        raise UnknownNameError("plant family", plant, PLANTS)
+    return [name for name, s in REGISTRY.items() if s.plant == plant]
+
+
+def check_plant(name: str, plant: str, problem_plant: str) -> None:
+    """Refuse controller ``name`` of family ``plant`` on a problem of ``problem_plant``.
+
+    Raises
+    ------
+    FinrollError
+        One line naming both families and the controllers of the problem's.
+    """
+    if plant != problem_plant:
+        what = {"roll": "the 1-DOF fin-roll plant", "ship4": "the 4-DOF container ship"}
+        raise FinrollError(
+            f"controller {name!r} is for {what[plant]} (plant family {plant!r}) but the "
+            f"scenario's plant is {what[problem_plant]}: use one of "
+            f"{', '.join(names_for(problem_plant))}"
+        )
 
 
 def make_controller(
@@ -278,10 +321,13 @@ def make_controller(
                 f"controller {s.name!r} needs {', '.join(missing)}; install them to use it"
             )
         cls = s.load()
+        name = s.name
         if name_or_class.startswith(_EXPORTED):
             return cls(problem, folder=name_or_class[len(_EXPORTED) :], **options)
     else:
-        cls = name_or_class
+        cls, name = name_or_class, getattr(name_or_class, "name", name_or_class.__name__)
+    plant = getattr(cls, "plant", "roll")  # a class says its family; the 1-DOF one if silent
+    check_plant(str(name), plant if plant in PLANTS else "roll", getattr(problem, "plant", "roll"))
     return cls(problem, **options)
 
 
@@ -295,7 +341,7 @@ def describe(name: str, width: int = 79) -> str:
     missing = s.missing()
     needs = ", ".join(s.requires) or "nothing beyond finroll"
     lines = textwrap.wrap(f"{s.name}: {s.headline()}", width, subsequent_indent="  ")
-    lines += [f"  class {s.entry_point}", f"  needs {needs}"]
+    lines += [f"  class {s.entry_point}", f"  needs {needs}", f"  plant family {s.plant}"]
     if s.plugin:
         lines.append(f"  from the installed package {s.plugin}")
     if missing:
@@ -331,54 +377,10 @@ def check_run_options(options: Mapping[str, Mapping[str, Any]], classes: Mapping
         check_option_names(label, target, given)
 
 
-_BUILTIN = (
-    ControllerSpec("passive", "finroll.controllers.baselines.passive:Passive", "fins held at zero"),
-    ControllerSpec(
-        "pid",
-        "finroll.controllers.baselines.pid:PID",
-        "roll angle and rate feedback with anti-windup integral, saturated",
-    ),
-    ControllerSpec(
-        "phase-lead",
-        "finroll.controllers.baselines.phase_lead:PhaseLead",
-        "full fin against the roll rate advanced by a lead angle, smooth-switched",
-    ),
-    ControllerSpec(
-        "lqr",
-        "finroll.controllers.baselines.lqr:LQR",
-        "discrete LQR on the linearised model (Bryson's or the paper's Q, R), saturated",
-        ("control",),
-    ),
-    ControllerSpec(
-        "rmpc-lmi",
-        "finroll.controllers.lmi.online:RobustMPC",
-        "the paper's LMI robust MPC (Theorem 1), solved every step (cvxpy + Clarabel)",
-        ("cvxpy", "clarabel"),
-    ),
-    ControllerSpec(
-        "rmpc-offline",
-        "finroll.controllers.lmi.offline:ScheduledRobustMPC",
-        "Wan & Kothare scheduled robust MPC: nested ellipsoids and gains computed offline",
-        ("cvxpy", "clarabel"),
-    ),
-    ControllerSpec(
-        "mpc-qp",
-        "finroll.controllers.mpc.linear:LinearMPC",
-        "linear MPC on the discrete linearisation, one condensed QP per step (DAQP; or OSQP)",
-        ("daqp", "osqp"),
-    ),
-    ControllerSpec(
-        "nmpc-ipopt",
-        "finroll.controllers.mpc.nmpc:NonlinearMPC",
-        "nonlinear MPC, multiple shooting on the CasADi model (IPOPT)",
-        ("casadi",),
-    ),
-    ControllerSpec(
-        "nmpc-rti",
-        "finroll.controllers.mpc.nmpc_rti:RealTimeIterationMPC",
-        "nonlinear MPC by real-time iteration: one SQP step per sample (DAQP; or OSQP)",
-        ("casadi", "daqp", "osqp"),
-    ),
+_BUILTIN = tuple(
+    ControllerSpec(name, target, summary, needs, plant=plant)
+    for plant, entries in (("roll", ROLL_CONTROLLERS), ("ship4", SHIP_CONTROLLERS))
+    for name, target, summary, needs in entries
 )
 for _spec in (*_BUILTIN, *(ControllerSpec(*fields) for fields in ROBUST_SPECS)):
     register(_spec)

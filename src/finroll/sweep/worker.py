@@ -135,10 +135,12 @@ def _ignore(*args: Any) -> None:
     pass
 
 
-def _request(run: Run) -> RunRequest:
-    """The runner's request of a sweep run: a registry name or ``module:Class``, options."""
+def _request(run: Run, reference: str) -> RunRequest:
+    """The runner's request of a sweep run: a registry name or ``module:Class``, options;
+    ``reference`` is the scenario's reference controller (``passive``; ``heading-pid`` on the
+    container ship), whose plain entry reuses the reference run."""
     from finroll.controllers.registry import make_controller
-    from finroll.simulation.comparison import REFERENCE, RunRequest
+    from finroll.simulation.comparison import RunRequest
 
     entry = run.entry
 
@@ -146,8 +148,8 @@ def _request(run: Run) -> RunRequest:
         cls = resolve_controller(entry.controller)
         return make_controller(cls, problem, **dict(entry.options))
 
-    plain_passive = entry.controller == REFERENCE and not entry.options and not entry.estimator
-    return RunRequest(entry.label, build, is_reference=plain_passive, estimator=entry.estimator)
+    plain = entry.controller == reference and not entry.options and not entry.estimator
+    return RunRequest(entry.label, build, is_reference=plain, estimator=entry.estimator)
 
 
 def execute_task(
@@ -220,7 +222,7 @@ def execute_task(
         resolved = task.scenario.resolve()
         run_against_reference(
             resolved,
-            [_request(r) for r in task.runs],
+            [_request(r, resolved.reference) for r in task.runs],
             strict=False,
             on_start=started,
             on_done=finished,
