@@ -25,6 +25,7 @@ nav:
   - Controller variants: variants.md
   - Tuning at equal effort: tuning.md
   - Fin sizing: sizing.md
+  - Robust formulations: robust.md
   - Sensors and estimation: estimation.md
   - Sweeps: sweeps.md
   - Physics: physics.md

@@ -5,7 +5,9 @@ controller reached on the two scenarios when it was written (``python
 tests/test_behaviour_lock.py --write``), and the relative tolerance of each of them. A change
 that is meant to keep behaviour (a refactoring, a move, a faster implementation of the same
 formulation) must reproduce them within that tolerance; a change that is meant to alter a
-closed loop rewrites the file in the same commit and says why in its message.
+closed loop rewrites the file in the same commit and says why in its message. A new
+controller is added with ``--add``, which locks it (metrics, sensitivity, tolerances) and
+leaves every entry already in the file as it is.
 
 How the tolerances follow from the solvers
 ------------------------------------------
@@ -85,19 +87,25 @@ SOLVERS: dict[str, tuple[float, tuple[dict[str, Any], dict[str, Any]]]] = {
     "nmpc-ipopt": (1e-8, ({"tol": 1e-9}, {"tol": 1e-10})),  # IPOPT tol
     "rmpc-lmi": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # Clarabel gap and feasibility
     "rmpc-offline": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # its offline sequence
+    "mpc-multistage": (1e-8, ({"tol": 1e-9}, {"tol": 1e-10})),  # IPOPT tol
+    "mpc-tube": (1e-8, ({"tol": 1e-9}, {"tol": 1e-10})),  # IPOPT tol
+    "rmpc-sat": (1e-8, (_clarabel(1e-9), _clarabel(1e-10))),  # Clarabel gap and feasibility
 }
 #: Controllers whose closed loop has no iterative solver in it.
 NO_SOLVER = frozenset({"passive", "pid", "phase-lead", "lqr"})
 
 
 def current_metrics(
-    scenario: str, options: dict[str, dict[str, Any]] | None = None
+    scenario: str,
+    options: dict[str, dict[str, Any]] | None = None,
+    names: list[str] | None = None,
 ) -> dict[str, dict[str, float]]:
-    """Metrics of every registered controller on ``scenario`` (passive reference)."""
+    """Metrics of every registered controller (or of ``names``) on ``scenario``."""
     from finroll.controllers.registry import available
     from finroll.simulation.comparison import run_comparison
 
-    names = [name for name, ok in available("roll").items() if ok]
+    if names is None:
+        names = [name for name, ok in available("roll").items() if ok]
     unknown = set(names) - NO_SOLVER - set(SOLVERS)
     assert not unknown, f"add {sorted(unknown)} to SOLVERS or NO_SOLVER of the behaviour lock"
     comparison = run_comparison(scenario, names, options=options)
@@ -199,7 +207,7 @@ def _write(only: list[str] | None = None) -> None:
         change = {name: dict.fromkeys(base[name], 0.0) for name in SOLVERS if name in base}
         for level in (0, 1):
             tight = {name: SOLVERS[name][1][level] for name in change}
-            runs = run_comparison(scenario, list(change), options=tight).runs
+            runs = run_comparison(scenario, list(change), options=tight).runs if change else {}
             for name in change:
                 for key, want in base[name].items():
                     got = runs[name].metrics[key]
@@ -240,7 +248,23 @@ def _write(only: list[str] | None = None) -> None:
     print(f"wrote {GOLDEN}")
 
 
+def _add() -> None:
+    """Lock the registered controllers the file does not hold yet: ``_write`` of those names,
+    so every entry the file holds is kept as it is."""
+    from finroll.controllers.registry import available
+
+    held = _golden()["metrics"][SCENARIOS[0]]
+    new = [n for n, ok in available("roll").items() if ok and n not in held]
+    if not new:
+        print("nothing to add")
+        return
+    _write(new)
+
+
 if __name__ == "__main__":
-    if sys.argv[1:2] != ["--write"]:
-        sys.exit("usage: python tests/test_behaviour_lock.py --write [CONTROLLER ...]")
-    _write(sys.argv[2:])
+    if sys.argv[1:] == ["--add"]:
+        _add()
+    elif sys.argv[1:2] == ["--write"]:
+        _write(sys.argv[2:])
+    else:
+        sys.exit("usage: python tests/test_behaviour_lock.py --write [CONTROLLER ...] | --add")

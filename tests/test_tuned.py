@@ -16,7 +16,17 @@ from finroll.scenario import load_scenario
 from finroll.simulation.comparison import run_comparison
 from finroll.tuned import has_weights, load_tuned, run_options
 
-OPTIMAL = {"lqr", "mpc-qp", "nmpc-ipopt", "nmpc-rti", "rmpc-lmi", "rmpc-offline"}
+OPTIMAL = {
+    "lqr",
+    "mpc-qp",
+    "nmpc-ipopt",
+    "nmpc-rti",
+    "mpc-multistage",
+    "mpc-tube",
+    "rmpc-lmi",
+    "rmpc-offline",
+    "rmpc-sat",
+}
 TUNED = """# finroll tune
 [tune]
 scenario = "paper"

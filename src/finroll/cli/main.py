@@ -41,6 +41,7 @@ from finroll.cli.export import add_export_command
 from finroll.cli.linearize import add_linearize_command
 from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.paper import add_consistency_command, add_reproduce_command
+from finroll.cli.robustness import add_robustness_command
 from finroll.cli.rrd import add_rrd_command
 from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
 from finroll.errors import FinrollError
@@ -177,6 +178,15 @@ def _study_list(text: str) -> list[str]:
     return names
 
 
+def _peer_groups(text: str) -> list[str]:
+    from finroll.studies.peer_bench import GROUPS
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names or any(n not in GROUPS for n in names):
+        raise argparse.ArgumentTypeError(f"choose from {', '.join(GROUPS)}")
+    return names
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="finroll", description="Ship roll stabilisation with active fins.")
     parser.add_argument("--version", action="version", version=f"finroll {__version__}")
@@ -208,6 +218,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="table and targets as JSON ('-': stdout)")
     p.add_argument("--peers", action="store_true", help="time against do-mpc, python-control")
     p.add_argument("--repeats", type=positive_int, default=1, help="--peers: lockstep runs")
+    p.add_argument(
+        "--peer-groups",
+        type=_peer_groups,
+        default=None,
+        metavar="G,...",
+        help="--peers: only these groups (nmpc, qp, lmi, multistage; default all)",
+    )
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("at-sea", help="irregular seas, robustness and fin sizing studies")
@@ -234,6 +251,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_sweep_command(sub)
     add_tune_command(sub)
+    add_robustness_command(sub)
     add_export_command(sub)
 
     add_compare_command(sub)

@@ -35,6 +35,7 @@ from typing import Any
 from finroll.controllers.base import Controller, ControlProblem
 from finroll.controllers.catalog import ROLL_CONTROLLERS, SHIP_CONTROLLERS
 from finroll.controllers.plugin_options import check_option_names, constructor_options
+from finroll.controllers.robust_specs import ROBUST_SPECS
 from finroll.errors import FinrollError, UnknownNameError
 
 __all__ = [
@@ -381,6 +382,6 @@ _BUILTIN = tuple(
     for plant, entries in (("roll", ROLL_CONTROLLERS), ("ship4", SHIP_CONTROLLERS))
     for name, target, summary, needs in entries
 )
-for _spec in _BUILTIN:
+for _spec in (*_BUILTIN, *(ControllerSpec(*fields) for fields in ROBUST_SPECS)):
     register(_spec)
 load_plugins()

@@ -232,8 +232,11 @@ def endpoint_bound(
     return float(top[0] + q / (1.0 - q) * (top[0] - top[k - 1]))
 
 
-def _fit_diagonal(r2: np.ndarray, z: np.ndarray, region: Region, axis: np.ndarray) -> np.ndarray:
-    """``v = diag(W)^2`` of the scaled LP (module docstring); ``axis`` marks the axis points."""
+def _fit_diagonal(
+    r2: np.ndarray, z: np.ndarray, region: Region, axis: np.ndarray, fin_cost: float = 1.0
+) -> np.ndarray:
+    """``v = diag(W)^2`` of the scaled LP (module docstring); ``axis`` marks the axis points;
+    ``fin_cost`` multiplies the objective's fin-angle and command terms."""
     zeta2 = (z / region.upper) ** 2
     need = np.zeros(4)  # what each axis alone needs, in units of v_j z_max,j^2
     for j in range(4):
@@ -247,7 +250,7 @@ def _fit_diagonal(r2: np.ndarray, z: np.ndarray, region: Region, axis: np.ndarra
     if rows.any():
         A = zeta2[rows] * unit / r2[rows][:, None]  # each row: sum_j A_ij y_j >= 1, A in [0, 1]
         lp = optimize.linprog(
-            c=unit / unit.max(),
+            c=unit * np.array([1.0, 1.0, fin_cost, fin_cost]) / unit.max(),
             A_ub=-A,
             b_ub=-np.ones(int(rows.sum())),
             bounds=[(lo, None) for lo in low],
@@ -279,6 +282,7 @@ def lipschitz_bound(
     n_verify: int = 100_000,
     margin: float | None = None,
     seed: int = 0,
+    fin_cost: float = 1.0,
 ) -> LipschitzBound:
     """Estimate W (diagonal 4x4) and a scalar w bounding the remainder on ``region``.
 
@@ -299,6 +303,13 @@ def lipschitz_bound(
     seed : int
         Seed of the fitting samples (calibration uses the stream ``[seed, 1]``,
         verification ``seed + 1``).
+    fin_cost : float
+        Factor >= 1 on the fin angle's and the command's terms (``v_3 alpha_m,max^2``,
+        ``v_4 u_max^2``) of the LP's objective. The diagonal fit is not unique: a cross term
+        such as ``p u`` (the flow angle and the fin angle meet in the lift curve) can be
+        bounded through the roll-rate weight or through the fin's; a large factor puts such
+        terms on roll and roll rate, which is what a controller whose fin is always within
+        its range while its gain is not (a saturated one) wants.
 
     Returns
     -------
@@ -311,11 +322,13 @@ def lipschitz_bound(
         raise ParameterError("margin", margin, "a finite number >= 1, or None (derived)")
     if not (isinstance(n_fit, int) and n_fit >= _TAIL_K):
         raise ParameterError("n_fit", n_fit, f"an integer >= {_TAIL_K}")
+    if not (np.isfinite(fin_cost) and fin_cost >= 1.0):
+        raise ParameterError("fin_cost", fin_cost, "a finite number >= 1")
     rng = np.random.default_rng(seed)
     axis = region.axis_points()
     z = np.vstack([axis, region.corners(), region.sample(n_fit, rng)])
     r2 = np.sum(remainder(model, Ts, z) ** 2, axis=1)
-    v = _fit_diagonal(r2, z, region, np.arange(len(z)) < len(axis))
+    v = _fit_diagonal(r2, z, region, np.arange(len(z)) < len(axis), fin_cost)
     with np.errstate(divide="ignore", invalid="ignore"):
         w2 = float(np.max(np.where(r2 > 0, r2 / np.sum(z**2, axis=1), 0.0)))
     margin_w = margin

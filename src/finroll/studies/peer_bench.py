@@ -37,7 +37,8 @@ from finroll.plant.model import TRUTH_SUBSTEPS
 from finroll.scenario import ResolvedScenario, Scenario, resolve_scenario
 from finroll.simulation.harness import simulate
 from finroll.simulation.truth import TruthStep, truth_model, wave_grid
-from finroll.studies.bench import TargetCheck
+from finroll.studies.multistage_peer import DoMPCMultistage
+from finroll.studies.peer_targets import peer_targets
 from finroll.studies.peers import DoMPC, PythonControlMPC, do_mpc_available
 from finroll.tuned import has_weights
 
@@ -104,6 +105,14 @@ PAIRS: tuple[Pair, ...] = (
         check_steps=10,
     ),
     Pair(
+        "do-mpc-multistage",
+        "mpc-multistage",
+        DoMPCMultistage,
+        1e-6,
+        "the same scenario tree (3 branches, one shared move); IPOPT's tol 1e-8 leaves the "
+        "first move converged to ~4e-7 rad",
+    ),
+    Pair(
         "rmpc-naive",
         "rmpc-lmi",
         NaiveRobustMPC,
@@ -124,10 +133,11 @@ GROUPS: dict[str, tuple[str, ...]] = {
     ),
     "qp": ("mpc-qp", "python-control-mpc"),
     "lmi": ("rmpc-lmi", "rmpc-offline", "rmpc-naive"),
+    "multistage": ("mpc-multistage", "nmpc-ipopt", "do-mpc-multistage"),
 }
 
 #: Samples timed per group by default (python-control's SLSQP takes ~0.35 s per step).
-DEFAULT_STEPS = {"nmpc": 400, "qp": 100, "lmi": 400}
+DEFAULT_STEPS = {"nmpc": 400, "qp": 100, "lmi": 400, "multistage": 400}
 
 
 def controller_factory(name: str) -> Factory:
@@ -300,51 +310,6 @@ def solver_settings(controller: ControllerBase) -> dict[str, object]:
     return dict(getattr(controller, "settings", {}))
 
 
-#: (name, numerator, denominator, bound): ratios of median CPU times, larger is better.
-_SPEEDUPS = (
-    ("nmpc-ipopt faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-ipopt", 2.0),
-    ("nmpc-rti faster than do-mpc (collocation)", "do-mpc-collocation", "nmpc-rti", 20.0),
-    ("nmpc-ipopt faster than do-mpc tuned", "do-mpc-collocation-tuned", "nmpc-ipopt", 2.0),
-    ("nmpc-rti faster than do-mpc tuned", "do-mpc-collocation-tuned", "nmpc-rti", 20.0),
-    ("mpc-qp faster than python-control", "python-control-mpc", "mpc-qp", 500.0),
-    ("rmpc-offline faster than rmpc-lmi", "rmpc-lmi", "rmpc-offline", 100.0),
-    ("rmpc-lmi faster than the rebuilt LMI", "rmpc-naive", "rmpc-lmi", 4.0),
-)
-
-
-def peer_targets(bench: PeerBench) -> list[TargetCheck]:
-    """The issue's targets, each the *worst* of the repeats (a target must pass in every run).
-
-    A ratio against a peer whose first moves failed their check is a miss ("another
-    problem"); a ratio whose controllers did not run is NaN (a miss, "not measured").
-    """
-    wrong = {(c.peer, c.finroll) for c in bench.checks if not c.passed}
-    out: list[TargetCheck] = []
-    for name, num, den, bound in _SPEEDUPS:
-        values = [r[num].cpu_p50 / r[den].cpu_p50 for r in bench.runs if num in r and den in r]
-        value = min(values) if values else math.nan
-        valid = (num, den) not in wrong and (den, num) not in wrong
-        note = "" if valid else "first moves differ: another problem"
-        out.append(TargetCheck(name, value, bound, True, note or _spread(values), valid))
-    walls = [r["mpc-qp"].overhead for r in bench.runs if "mpc-qp" in r]
-    value = max(walls) if walls else math.nan
-    out.append(TargetCheck("mpc-qp wall / QP solver time", value, 1.5, False, _spread(walls)))
-    out.append(
-        TargetCheck(
-            "structure-exploiting NMPC faster than do-mpc",
-            math.nan,
-            5.0,
-            True,
-            "not built: fatrop in this CasADi has no dual warm start (6-7 iterations a step)",
-        )
-    )
-    return out
-
-
-def _spread(values: list[float]) -> str:
-    return "runs: " + ", ".join(f"{v:.3g}" for v in values) if values else "not measured"
-
-
 def run_peer_bench(
     scenario: ResolvedScenario | Scenario | str = "paper",
     *,
@@ -377,7 +342,7 @@ def run_peer_bench(
     for g in groups:
         if g not in GROUPS:
             raise ValueError(f"unknown peer group {g!r}; known: {', '.join(GROUPS)}")
-        if g == "nmpc" and not do_mpc_available():
+        if g in ("nmpc", "multistage") and not do_mpc_available():
             bench.skipped[g] = "do-mpc is not installed: pip install 'finroll[peers]'"
             continue
         built[g] = {name: controller_factory(name)(problem) for name in GROUPS[g]}
