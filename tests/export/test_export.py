@@ -56,10 +56,13 @@ def test_exported_mpc_qp_closed_loop_equals_the_python_one(exported_mpc_qp: Path
     assert set(c.status) == {"ok"}
 
 
-def test_the_c_driver_replays_the_python_commands(exported_mpc_qp: Path) -> None:
+def test_the_c_driver_replays_the_python_commands(
+    exported_mpc_qp: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from finroll.export.build import run_driver
 
-    timing = run_driver(exported_mpc_qp, repeats=1)
+    monkeypatch.chdir(exported_mpc_qp.parent)  # a relative folder, as `--out DIR` gives it
+    timing = run_driver(Path(exported_mpc_qp.name), repeats=1)
     assert timing.steps == 400 and timing.fallbacks == 0
     assert timing.max_abs_du <= 1e-10  # [rad]; measured 6e-17
     assert 0.0 < timing.median <= timing.p99 <= timing.max

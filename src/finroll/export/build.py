@@ -107,7 +107,7 @@ class DriverTiming:
 def run_driver(folder: str | Path, repeats: int = 5) -> DriverTiming:
     """Run ``build/finroll_bench replay.csv REPEATS`` in an exported, built folder."""
     folder = Path(folder)
-    exe = folder / "build" / "finroll_bench"
+    exe = folder.resolve() / "build" / "finroll_bench"  # absolute: it runs inside ``folder``
     if not exe.is_file():
         raise FinrollError(f"{folder}: not built (make -C {folder}, or finroll export --build)")
     try:
