@@ -38,6 +38,13 @@ mpc-qp on ``ss6``); on ``ss6`` rmpc-offline's weights hardly act, and a change o
 what the lock must catch there (see ``_CHANGES``).
 
 Timing figures are not compared (they are measurements, not behaviour).
+
+Not locked (issue 22): mpc-multistage, mpc-tube and rmpc-sat. Each step of theirs costs 0.1-0.9 s on
+``ss6-fins4`` (``finroll robustness``, a loaded 2-core machine: a scenario tree of IPOPT solves, a
+tightened IPOPT plan, an LMI per step), so a lock run with its two tightenings would take an hour
+here and CI would pay minutes on every run. They are pinned by their own tests instead (the
+one-plant tree equals nmpc-ipopt, sampled plants stay in the tube, V decreases on the ellipsoid),
+and the tests below run only the controllers the file holds.
 """
 
 from __future__ import annotations
@@ -142,8 +149,20 @@ def _outside(scenario: str, got: dict[str, dict[str, float]]) -> list[str]:
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_metrics_equal_the_locked_ones(scenario: str) -> None:
-    bad = _outside(scenario, current_metrics(scenario))
+    # the controllers the file locks (``--add`` locks a new one): a registered controller
+    # the file does not hold yet is not run here, so a costly new one does not slow CI
+    # before it is locked; test_every_registered_controller_is_classified still sees it
+    locked = list(_golden()["metrics"][scenario])
+    bad = _outside(scenario, current_metrics(scenario, names=locked))
     assert not bad, f"{len(bad)} metrics changed on {scenario}:\n" + "\n".join(bad[:40])
+
+
+def test_every_registered_controller_is_classified() -> None:
+    """Each registered controller is in SOLVERS or NO_SOLVER, so its lock gets a tolerance."""
+    from finroll.controllers.registry import available
+
+    names = {name for name, ok in available("roll").items() if ok}
+    assert not names - NO_SOLVER - set(SOLVERS), "add them to SOLVERS or NO_SOLVER"
 
 
 def test_every_tolerance_follows_the_rule() -> None:
@@ -168,7 +187,10 @@ _HEADLINE = ("rms_roll_ss_deg", "rms_fin_deg")
 #: follow the solver's path) and its weights hardly act there: rho = 0.5 moves its RMS fin
 #: angle by 2.9 %, inside the 4.6 % its tightened solves moved it. The change it must still
 #: catch is one of eps (0.01 -> 0.02, which moves the RMS fin angle by 64 %).
-_CHANGES = [(name, "paper", {"rho": 1.05, "weights": "paper"}) for name in sorted(SOLVERS)] + [
+_LOCKED = set(json.loads(GOLDEN.read_text(encoding="utf-8"))["metrics"]["paper"])
+_CHANGES = [
+    (name, "paper", {"rho": 1.05, "weights": "paper"}) for name in sorted(set(SOLVERS) & _LOCKED)
+] + [
     ("mpc-qp", "ss6", {"rho": 1.05}),
     ("rmpc-offline", "ss6", {"eps": 0.02}),
 ]
