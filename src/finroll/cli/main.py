@@ -294,5 +294,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
 
 
+def run() -> None:
+    """The ``finroll`` command: :func:`main`, then the process ends with its exit code.
+
+    The Python exit handlers run and the output is flushed, then the process ends without
+    the interpreter's teardown (``os._exit``). At that teardown a native thread of a
+    compiled dependency could abort the process ("terminate called without an active
+    exception", exit 134) after every result was written: 2 to 7 of 12 ``finroll sweep``
+    resumes here, which then reported a crash instead of their exit code.
+    """
+    import atexit
+
+    code = main()
+    atexit._run_exitfuncs()  # what exit handlers the libraries registered (pools, logging)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()
