@@ -23,14 +23,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from finroll.controllers.base import ControllerBase, ControlProblem, Status, StepResult
+from finroll.controllers.base import ControlProblem
 from finroll.controllers.mpc.multistage import MultistageMPCOptions, ScenarioTree
-from finroll.controllers.mpc.problem import MPCProblem, clip_command
+from finroll.controllers.mpc.problem import MPCProblem
 from finroll.controllers.plant_set import plants_of
 from finroll.plant.model import PREDICTION_SUBSTEPS, RollModel
 from finroll.plant.params import ShipParams
 from finroll.plant.uncertainty import FIELDS
-from finroll.studies.peers import import_do_mpc
+from finroll.studies.peers import DoMPCStepping, import_do_mpc
 
 __all__ = ["DoMPCMultistage", "parametric_exact_lag"]
 
@@ -76,7 +76,7 @@ def parametric_exact_lag(
     return ca.Function("F_theta", [x, u, d, th], [ca.vertcat(y, fin(Ts))])
 
 
-class DoMPCMultistage(ControllerBase):
+class DoMPCMultistage(DoMPCStepping):
     """do-mpc's robust multi-stage NMPC (``n_robust = 1``) on ``mpc-multistage``'s tree.
 
     Parameters
@@ -164,24 +164,3 @@ class DoMPCMultistage(ControllerBase):
                 mpc.nlp_cons_lb.append(np.array([-np.inf, -o.alpha_stall]))
                 mpc.nlp_cons_ub.append(np.array([o.alpha_stall, np.inf]))
         mpc.create_nlp()
-
-    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
-        """Clear do-mpc's history and start its guess at ``x0``."""
-        super().reset(x0, t0)
-        mpc = self.mpc
-        mpc.reset_history()
-        mpc.x0 = np.asarray(x0, dtype=float).reshape(3, 1)
-        mpc.u0 = np.array([[self.u_prev], [0.0]])
-        mpc.set_initial_guess()
-
-    def _step(self, x: np.ndarray, t: float) -> StepResult:
-        self._u0[0, 0] = self.u_prev
-        self.mpc.u0 = self._u0
-        u = self.mpc.make_step(x.reshape(3, 1))
-        stats = self.mpc.solver_stats
-        return StepResult(
-            clip_command(float(u[0, 0]), self.u_prev, self.ocp.limits, self.Ts),
-            Status.OK if stats["success"] else Status.FAILED,
-            solver_time=float(stats["t_wall_total"]),
-            iterations=int(stats["iter_count"]),
-        )

@@ -37,6 +37,7 @@ from finroll.errors import FinrollError
 __all__ = [
     "DISCRETIZATIONS",
     "DoMPC",
+    "DoMPCStepping",
     "PythonControlMPC",
     "do_mpc_available",
     "finroll_ipopt_settings",
@@ -79,7 +80,41 @@ def _ocp(problem: ControlProblem, options: dict[str, Any]) -> MPCProblem:
     return MPCProblem.build(MPCOptions.parse("peer", {"weights": "paper", **options}), problem)
 
 
-class DoMPC(ControllerBase):
+class DoMPCStepping(ControllerBase):
+    """The stepping of a do-mpc controller held in ``self.mpc``: its reset and its step with
+    ``u0`` set to the last applied command (so its first rate row sees finroll's ``u_prev``),
+    the command clipped as finroll's MPCs clip theirs. The subclass builds ``mpc``, ``ocp``
+    and the ``(2, 1)`` array ``_u0``.
+    """
+
+    mpc: Any
+    ocp: MPCProblem
+    _u0: np.ndarray
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
+        """Clear do-mpc's history and start its guess at ``x0``."""
+        super().reset(x0, t0)
+        mpc = self.mpc
+        mpc.reset_history()
+        mpc.x0 = np.asarray(x0, dtype=float).reshape(3, 1)
+        mpc.u0 = np.array([[self.u_prev], [0.0]])
+        mpc.set_initial_guess()
+
+    def _step(self, x: np.ndarray, t: float) -> StepResult:
+        self._u0[0, 0] = self.u_prev
+        self.mpc.u0 = self._u0
+        u = self.mpc.make_step(x.reshape(3, 1))
+        stats = self.mpc.solver_stats
+        u0 = float(u[0, 0])
+        return StepResult(
+            clip_command(u0, self.u_prev, self.ocp.limits, self.Ts),
+            Status.OK if stats["success"] else Status.FAILED,
+            solver_time=float(stats["t_wall_total"]),
+            iterations=int(stats["iter_count"]),
+        )
+
+
+class DoMPC(DoMPCStepping):
     """do-mpc's NMPC on the problem of ``nmpc-ipopt`` (see the module docstring).
 
     do-mpc sums its stage term over ``x_0..x_{N-1}`` and its terminal term at ``x_N``, as
@@ -182,28 +217,6 @@ class DoMPC(ControllerBase):
             mpc.nlp_cons_ub.append(np.array([o.alpha_stall, np.inf]))
             prev = uk[0]
         mpc.create_nlp()
-
-    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
-        """Clear do-mpc's history and start its guess at ``x0``."""
-        super().reset(x0, t0)
-        mpc = self.mpc
-        mpc.reset_history()
-        mpc.x0 = np.asarray(x0, dtype=float).reshape(3, 1)
-        mpc.u0 = np.array([[self.u_prev], [0.0]])
-        mpc.set_initial_guess()
-
-    def _step(self, x: np.ndarray, t: float) -> StepResult:
-        self._u0[0, 0] = self.u_prev
-        self.mpc.u0 = self._u0
-        u = self.mpc.make_step(x.reshape(3, 1))
-        stats = self.mpc.solver_stats
-        u0 = float(u[0, 0])
-        return StepResult(
-            clip_command(u0, self.u_prev, self.ocp.limits, self.Ts),
-            Status.OK if stats["success"] else Status.FAILED,
-            solver_time=float(stats["t_wall_total"]),
-            iterations=int(stats["iter_count"]),
-        )
 
 
 class PythonControlMPC(ControllerBase):
