@@ -41,10 +41,11 @@ def prepare_scenario(
 def describe_estimator(name: str, width: int = 79) -> str:
     """The page ``finroll estimators NAME`` prints: summary, options, wave models."""
     from finroll.estimation.design import WAVE_MODELS
-    from finroll.estimation.registry import ESTIMATORS
+    from finroll.estimation.registry import ESTIMATORS, PLANT_NAMES
 
     entry = ESTIMATORS[name]
     lines = textwrap.wrap(f"{name}: {entry.summary}", width, subsequent_indent="  ")
+    lines.append("works on: " + ", ".join(PLANT_NAMES[f] for f in entry.plants))
     infos = entry.options.describe()
     lines.append("options ([estimator] keys beside name):" if infos else "options: none")
     indent = " " * 6
@@ -61,7 +62,7 @@ def describe_estimator(name: str, width: int = 79) -> str:
 
 def cmd_estimators(args: argparse.Namespace) -> int:
     """List the registered estimators and their options, or one estimator's page."""
-    from finroll.estimation.registry import ESTIMATORS
+    from finroll.estimation.registry import ESTIMATORS, PLANT_NAMES
 
     if args.name:
         print(describe_estimator(args.name))
@@ -71,6 +72,8 @@ def cmd_estimators(args: argparse.Namespace) -> int:
         options = ", ".join(entry.options.names()) or "none"
         print(f"{name:<{width}}  {entry.summary}")
         print(f"{'':<{width}}  options: {options}")
+        plants = ", ".join(PLANT_NAMES[f] for f in entry.plants)
+        print(f"{'':<{width}}  works on: {plants}")
     return 0
 
 

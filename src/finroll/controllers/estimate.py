@@ -36,7 +36,14 @@ class Estimate:
     predictor : callable or None
         ``predictor(n) -> ndarray (n,)``: the held-equivalent wave moment [N m] over the next
         ``n`` samples, the ``d_k`` of ``x+ = A x + B u + E d_k`` (the free response of the
-        wave model from :attr:`wave_state`); None without a wave model.
+        wave model from :attr:`wave_state`); None without a wave model. With several loads
+        (``n_loads`` > 1, the container ship's ``[Y_w, K_w, N_w]``) it returns shape
+        ``(n, n_loads)``.
+    n_loads : int
+        Number of wave loads: 1 (the 1-DOF plant's roll moment), 3 on the container ship
+        (there ``x`` is its whole state vector and ``d`` the roll moment ``K_w``).
+    loads : ndarray or None
+        The loads now, shape (n_loads,) (None without a wave model, or with one load).
     """
 
     t: float
@@ -44,6 +51,8 @@ class Estimate:
     d: float = math.nan
     wave_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
     predictor: Callable[[int], np.ndarray] | None = None
+    n_loads: int = 1
+    loads: np.ndarray | None = None
 
     @property
     def has_wave(self) -> bool:
@@ -51,9 +60,10 @@ class Estimate:
         return self.predictor is not None
 
     def d_pred(self, n: int) -> np.ndarray:
-        """The predicted wave moment over the next ``n`` samples [N m]; zeros without a model."""
+        """The predicted wave moment over the next ``n`` samples [N m], shape (n,) (or
+        (n, n_loads)); zeros without a model."""
         if self.predictor is None:
-            return np.zeros(n)
+            return np.zeros(n) if self.n_loads == 1 else np.zeros((n, self.n_loads))
         return self.predictor(n)
 
 
@@ -61,11 +71,13 @@ class EstimatedWave:
     """A :class:`~finroll.plant.sea.Preview` that returns the last estimate's prediction.
 
     ``feed(estimate)`` keeps the estimate; ``wave(t, n)`` returns its ``d_pred(n)`` (zeros
-    before the first estimate, or from an estimate without a wave model).
+    before the first estimate, or from an estimate without a wave model): shape (n,), or
+    ``(n, n_loads)`` for several loads (the container ship's three).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, n_loads: int = 1) -> None:
         self.estimate: Estimate | None = None
+        self.n_loads = n_loads
 
     def feed(self, estimate: Estimate) -> None:
         """Keep ``estimate`` for the next call."""
@@ -77,5 +89,5 @@ class EstimatedWave:
 
     def __call__(self, t: float, n: int) -> np.ndarray:
         if self.estimate is None:
-            return np.zeros(n)
+            return np.zeros(n) if self.n_loads == 1 else np.zeros((n, self.n_loads))
         return self.estimate.d_pred(n)

@@ -24,7 +24,9 @@ __all__ = [
     "ESTIMATORS",
     "EstimatorChoice",
     "EstimatorEntry",
+    "PLANT_NAMES",
     "check_estimator_name",
+    "check_estimator_plant",
     "estimator_choice",
     "make_estimator",
     "options_class_of",
@@ -44,6 +46,9 @@ class EstimatorEntry:
     builder: str
     summary: str
     options: type[EstimatorOptions] = field(default=EstimatorOptions)
+    #: The plant families it works on (``"roll"``: the 1-DOF plant, ``"ship4"``: the
+    #: container ship).
+    plants: tuple[str, ...] = ("roll", "ship4")
 
     def load(self) -> Callable[[Any, Any], Estimator]:
         """Import and return the builder."""
@@ -63,7 +68,8 @@ ESTIMATORS: dict[str, EstimatorEntry] = {
         EstimatorEntry(
             "kalman",
             "finroll.estimation.build:build_kalman",
-            "steady-state Kalman filter on the linearisation augmented with a wave model",
+            "steady-state Kalman filter on the linearisation augmented with a wave model "
+            "(on the container ship: the lateral model and a wave model of its three loads)",
             KalmanOptions,
         ),
         EstimatorEntry(
@@ -71,6 +77,7 @@ ESTIMATORS: dict[str, EstimatorEntry] = {
             "finroll.estimation.build:build_ekf",
             "extended Kalman filter on the CasADi model with the same wave model",
             EKFOptions,
+            ("roll",),
         ),
     )
 }
@@ -102,6 +109,29 @@ def check_estimator_name(name: str) -> str:
     if name not in ESTIMATORS:
         raise UnknownNameError("estimator", name, ESTIMATORS)
     return name
+
+
+#: The plant families by name, as ``finroll estimators`` prints them.
+PLANT_NAMES = {"roll": "1-DOF roll plant", "ship4": "container ship"}
+
+
+def check_estimator_plant(name: str, family: str, where: str = "estimator.name") -> None:
+    """Refuse estimator ``name`` on a plant family it does not work on.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming ``where`` and the estimators that work on that plant.
+    """
+    from finroll.errors import ScenarioError
+
+    if family in ESTIMATORS[check_estimator_name(name)].plants:
+        return
+    works = ", ".join(n for n, e in ESTIMATORS.items() if family in e.plants)
+    raise ScenarioError(
+        f"{where} = {name!r} does not work on the {PLANT_NAMES.get(family, family)} "
+        f"(there: {works})"
+    )
 
 
 def options_class_of(name: str) -> type[EstimatorOptions]:
@@ -140,6 +170,7 @@ def make_estimator(
     (:meth:`EstimatorChoice.with_name`); ``options`` replace single options.
     """
     choice = resolved.estimator
+    check_estimator_plant(name or choice.name, resolved.family, "estimator")
     if name is not None and name != choice.name:
         choice = choice.with_name(name)
     if options:

@@ -50,8 +50,9 @@ class WaveModel:
     Ac : ndarray, shape (nw, nw) [1/s]
     Gc : ndarray, shape (nw, 1)
         Input of the unit-intensity white noise.
-    Cc : ndarray, shape (1, nw)
-        Output: the wave moment [N m].
+    Cc : ndarray, shape (n_loads, nw)
+        Output: the wave moment [N m] (one row); on the container ship its three loads
+        ``[Y_w, K_w, N_w]`` [N, N m, N m] (:mod:`finroll.estimation.ship_waves`).
     info : dict
         How it was made (frequency, damping, fit errors), JSON-ready.
     """
@@ -67,13 +68,20 @@ class WaveModel:
         """Number of wave states."""
         return int(self.Ac.shape[0])
 
-    def spectrum(self, w: np.ndarray) -> np.ndarray:
-        """One-sided spectrum of the moment ``|H(jw)|^2 / pi`` [N^2 m^2 s/rad] at ``w`` [rad/s]."""
+    @property
+    def n_loads(self) -> int:
+        """Number of outputs: 1 (the roll moment), 3 on the container ship (its loads)."""
+        return int(self.Cc.shape[0])
+
+    def spectrum(self, w: np.ndarray, row: int = 0) -> np.ndarray:
+        """One-sided spectrum of output ``row`` ``|H(jw)|^2 / pi`` [N^2 m^2 s/rad] at ``w``
+        [rad/s]."""
         w = np.asarray(w, dtype=float)
         if self.nw == 0:
             return np.zeros(w.shape)
         eye = np.eye(self.nw)
-        h = [self.Cc @ np.linalg.solve(1j * wi * eye - self.Ac, self.Gc) for wi in w.ravel()]
+        c = self.Cc[row : row + 1]
+        h = [c @ np.linalg.solve(1j * wi * eye - self.Ac, self.Gc) for wi in w.ravel()]
         return (np.abs(np.array(h).ravel()) ** 2 / math.pi).reshape(w.shape)
 
     def variance(self) -> float:

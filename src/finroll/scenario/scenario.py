@@ -116,6 +116,7 @@ class Scenario:
         if self.family == SHIP_FAMILY:
             check_ship_scenario(self)
             return
+        _check_ship_channels(self.sensors)
         if self.sea.narrowband:
             raise ScenarioError(
                 "sea.type = 'narrowband' is a sea of the container ship only (a son-nomoto* "
@@ -308,3 +309,15 @@ def _emit(obj: Any) -> dict[str, Any]:
             value = float(f"{file_value(m['unit'], value):.15g}")
         out[m["key"]] = value
     return out
+
+
+def _check_ship_channels(sensors: SensorSpec | None) -> None:
+    """Refuse a container-ship channel of ``[sensors]`` on the 1-DOF plant (one line)."""
+    if sensors is None:
+        return
+    for f in dataclasses.fields(sensors):
+        if f.name in SensorSpec.SHIP_ONLY and getattr(sensors, f.name) != f.default:
+            raise ScenarioError(
+                f"sensors.{f.metadata['key']}: a channel of the container ship only (a "
+                "son-nomoto* plant.preset); the 1-DOF plant measures roll, rate and fin"
+            )

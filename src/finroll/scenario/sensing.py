@@ -52,6 +52,11 @@ class SensorSpec:
         First-order -3 dB bandwidth [Hz]; None: no filter.
     fin_measured : bool
         False: the fin angle channel is absent and the estimator must infer alpha_m.
+    yaw_rate_noise_std, heading_noise_std, rudder_noise_std : float
+        White noise of the container ship's yaw rate gyro, gyrocompass and rudder angle
+        transmitter [rad/s, rad, rad] (file keys ``yaw_rate_noise_std_deg_s``,
+        ``heading_noise_std_deg``, ``rudder_noise_std_deg``; defaults 0.02 deg/s, 0.1 deg,
+        0.1 deg); channels of the ship only, refused on the 1-DOF plant when set.
     delay_samples : int
         Every channel is measured this many samples late.
     sensor_seed : int
@@ -117,6 +122,30 @@ class SensorSpec:
         within=_NOISE,
         key="fin_noise_std_deg",
     )
+    yaw_rate_noise_std: float = fl.real(
+        math.radians(0.02),
+        "White yaw rate noise (container ship: the IMU's yaw gyro).",
+        unit="deg/s",
+        within=_NOISE,
+        key="yaw_rate_noise_std_deg_s",
+        emit_default=False,
+    )
+    heading_noise_std: float = fl.real(
+        math.radians(0.1),
+        "White heading noise (container ship: the gyrocompass).",
+        unit="deg",
+        within=_NOISE,
+        key="heading_noise_std_deg",
+        emit_default=False,
+    )
+    rudder_noise_std: float = fl.real(
+        math.radians(0.1),
+        "White rudder angle noise (container ship: the rudder angle transmitter).",
+        unit="deg",
+        within=_NOISE,
+        key="rudder_noise_std_deg",
+        emit_default=False,
+    )
     delay_samples: int = fl.integer(
         0,
         "Measurement delay of every channel.",
@@ -128,6 +157,9 @@ class SensorSpec:
 
     def __post_init__(self) -> None:
         validate_section(self, "sensors")
+
+    #: The fields of the container ship's channels (not on the 1-DOF plant).
+    SHIP_ONLY = ("yaw_rate_noise_std", "heading_noise_std", "rudder_noise_std")
 
     @property
     def white_std(self) -> tuple[float, float, float]:

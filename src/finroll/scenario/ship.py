@@ -18,10 +18,17 @@ format; what its sections mean on this ship:
   wave is not a sea of this ship yet.
 - ``[truth]``: ``GM_rel`` scales GM, ``inertia_rel`` the roll inertia (``Ix`` and ``Jx``),
   ``damping_rel`` the linear roll damping ``K_p``, ``fin_lift_rel`` the fins' lift slope.
-- ``[estimator]``: ``ideal`` (the true state).
+- ``[sensors]``: the ship's measurement (:class:`~finroll.simulation.sensors.ShipSensors`):
+  roll and roll rate (IMU), yaw rate, heading (gyrocompass), rudder angle and, with fins,
+  fin angle, each with white noise (the 1-DOF keys plus ``yaw_rate_noise_std_deg_s``,
+  ``heading_noise_std_deg``, ``rudder_noise_std_deg``), the IMU's biases and bandwidths, the
+  delay; the sway and surge velocities, the position and the shaft are not measured.
+- ``[estimator]``: ``ideal`` (the true state) or ``kalman`` (the lateral model augmented with
+  a wave model of the three loads, :mod:`finroll.estimation.ship_filter`); ``ekf`` does not
+  work on this ship.
 
-Not on this ship yet, refused in one line when the file is read: ``[sensors]``, ``[noise]``,
-``[controller] preview`` and a ``command_delay`` other than ``"none"``.
+Not on this ship yet, refused in one line when the file is read: ``[noise]`` (use
+``[sensors]``), ``[controller] preview`` and a ``command_delay`` other than ``"none"``.
 
 :func:`resolve_ship` makes the :class:`ShipResolvedScenario` a run reads.
 """
@@ -150,8 +157,7 @@ def build_ship_sea(
 
 
 _REFUSED = {
-    "sensors": "[sensors] (the container ship's estimators read the true state: 'ideal')",
-    "noise": "[noise]",
+    "noise": "[noise] (its measurement noise is [sensors]')",
     "preview": "controller.preview (no wave preview on the container ship)",
     "command_delay": "controller.command_delay other than 'none'",
 }
@@ -166,7 +172,6 @@ def check_ship_scenario(sc: Scenario) -> None:
         One line naming the key.
     """
     refused = [
-        _REFUSED["sensors"] if sc.sensors is not None else "",
         _REFUSED["noise"] if (sc.noise.roll_std or sc.noise.rate_std) else "",
         _REFUSED["preview"] if sc.controller.preview else "",
         _REFUSED["command_delay"] if sc.controller.command_delay != "none" else "",
@@ -177,11 +182,9 @@ def check_ship_scenario(sc: Scenario) -> None:
             f"plant.preset = {sc.plant.preset!r} (the container ship) does not support "
             f"{found[0]} yet"
         )
-    if sc.estimator.estimator_name != "ideal":
-        raise ScenarioError(
-            f"estimator.name = {sc.estimator.estimator_name!r}: the container ship's runs use "
-            "'ideal' (the true state) for now"
-        )
+    from finroll.estimation.registry import check_estimator_plant
+
+    check_estimator_plant(sc.estimator.estimator_name, SHIP_FAMILY)
     params = ship_truth(ship_params(sc), sc.truth)
     if sc.initial.fin0 and not params.has_fins:
         raise ScenarioError(
@@ -260,8 +263,18 @@ class ShipResolvedScenario(ResolvedScenario):
         return self.loads(t)[1]
 
     def measurement_noise(self) -> np.ndarray:
-        """No measurement noise on this ship yet: zeros, shape (n_steps, len(x0))."""
+        """No ``[noise]`` on this ship (its noise is ``[sensors]``'): zeros, shape
+        (n_steps, len(x0))."""
         return np.zeros((self.n_steps, self.x0.size))
+
+    def ship_sensors(self) -> Any:
+        """The run's :class:`~finroll.simulation.sensors.ShipSensors` (None without
+        ``[sensors]``: the measurement is the true state)."""
+        if self.sensors is None:
+            return None
+        from finroll.simulation.sensors import ShipSensors
+
+        return ShipSensors(self.sensors, self.n_steps, self.Ts, _state_names(self.ship_truth))
 
 
 def sea_frequency(sea: Any) -> float | None:
@@ -294,7 +307,7 @@ def resolve_ship(sc: Scenario) -> ShipResolvedScenario:
         truth,  # type: ignore[arg-type]
         build_ship_sea(sc.sea, truth, speed),  # type: ignore[arg-type]
         x0,
-        sensors=None,
+        sensors=sc.sensors,
         estimator=sc.estimator.choice,
         name=sc.name,
         Ts=sc.Ts,

@@ -24,7 +24,7 @@ import numpy as np
 
 from finroll.scenario.sensing import SensorSpec
 
-__all__ = ["Sensors"]
+__all__ = ["SHIP_CHANNELS", "Sensors", "ShipSensors"]
 
 
 def _foh_filter(bandwidth_hz: float | None, Ts: float) -> tuple[float, float, float]:
@@ -68,6 +68,7 @@ class Sensors:
         filters = [_foh_filter(bw, Ts) for bw in (spec.roll_bandwidth, spec.rate_bandwidth)]
         filters.append(_foh_filter(None, Ts))
         self._a, self._b0, self._b1 = (np.array(c) for c in zip(*filters, strict=True))
+        self._absent = np.array([False, False, not spec.fin_measured])
         self.reset()
 
     def reset(self) -> None:
@@ -92,6 +93,69 @@ class Sensors:
             self._filtered = self._a * self._filtered + self._b0 * self._previous + self._b1 * raw
         self._previous = raw
         y = self._filtered + self.bias[k] + self.noise[k]
-        if not self.spec.fin_measured:
-            y[2] = math.nan
+        y[self._absent] = math.nan
         return y
+
+
+#: The measured channels of the container ship, in the order their white noise is drawn,
+#: with the :class:`SensorSpec` field of each one's standard deviation.
+SHIP_CHANNELS = (
+    ("phi", "roll_noise_std"),
+    ("p", "rate_noise_std"),
+    ("r", "yaw_rate_noise_std"),
+    ("psi", "heading_noise_std"),
+    ("delta", "rudder_noise_std"),
+    ("alpha_m", "fin_noise_std"),
+)
+
+
+class ShipSensors(Sensors):
+    """The sensors of the container ship: the same errors on its state vector.
+
+    The measured channels (:data:`SHIP_CHANNELS`): roll and roll rate from the IMU (with the
+    ``[sensors]`` roll and rate biases, walks and bandwidths), yaw rate (the IMU's yaw gyro),
+    heading (gyrocompass), rudder angle and, with fins, fin angle (the transmitters); white
+    noise on each, every channel ``delay_samples`` late. The surge and sway velocities, the
+    position and the shaft speed are not measured (NaN), nor the fin angle when
+    ``fin_measured`` is false. The errors are drawn before the run from
+    ``default_rng(seed)``: white noise of the six channels per sample, then the two walks.
+
+    Parameters
+    ----------
+    spec : SensorSpec
+    n : int
+        Samples of the run.
+    Ts : float
+        Sample time [s].
+    state_names : tuple of str
+        The ship's state (:func:`finroll.plant.son_nomoto.model.state_names`).
+    """
+
+    def __init__(self, spec: SensorSpec, n: int, Ts: float, state_names: tuple[str, ...]) -> None:
+        self.spec, self.n, self.Ts = spec, n, Ts
+        nx = len(state_names)
+        rng = np.random.default_rng(spec.sensor_seed)
+        white = rng.standard_normal((n, len(SHIP_CHANNELS)))
+        walk = rng.standard_normal((n, 2))
+        self.noise = np.zeros((n, nx))
+        self._absent = np.ones(nx, dtype=bool)
+        for j, (name, std) in enumerate(SHIP_CHANNELS):
+            if name in state_names and not (name == "alpha_m" and not spec.fin_measured):
+                i = state_names.index(name)
+                self.noise[:, i] = white[:, j] * getattr(spec, std)
+                self._absent[i] = False
+        iphi, ip = state_names.index("phi"), state_names.index("p")
+        steps = walk * math.sqrt(Ts) * np.array([spec.roll_bias_walk, spec.rate_bias_walk])
+        self.bias = np.zeros((n, nx))
+        self.bias[:, [iphi, ip]] = np.array([spec.roll_bias, spec.rate_bias]) + np.cumsum(
+            steps, axis=0
+        )
+        self._a, self._b0, self._b1 = np.zeros(nx), np.zeros(nx), np.ones(nx)
+        for i, bw in ((iphi, spec.roll_bandwidth), (ip, spec.rate_bandwidth)):
+            self._a[i], self._b0[i], self._b1[i] = _foh_filter(bw, Ts)
+        self.reset()
+
+    @property
+    def measured(self) -> np.ndarray:
+        """Mask of the measured channels over the state, shape (nx,)."""
+        return ~self._absent

@@ -7,7 +7,8 @@ The same interface as :class:`~finroll.simulation.loop.TruthLoop` (``reset``, ``
 limits applied exactly), the wave loads ``[Y_w, K_w, N_w]`` on the fine grid of RK4 stage
 times, and the stop rule. The command is the ship's named vector (:attr:`ShipTruthLoop.inputs`:
 ``rudder``, ``shaft`` and, with fins, ``fin``; rad, rev/s, rad). The measurement is the true
-state (no sensors on this plant yet).
+state without ``[sensors]``; with them, the seeded measurement of
+:class:`~finroll.simulation.sensors.ShipSensors` (NaN on the channels not measured).
 
 The stop rule: a non-finite state, a roll past :data:`ROLL_RANGE` (the hull model is a
 small-angle fit whose restoring moment is linear in roll: it has no capsize angle, so a run
@@ -106,6 +107,7 @@ class ShipTruthLoop:
         self.t = t_fine[::_FINE]
         self._step = _Step(self.model.truth_step(self.Ts, TRUTH_SUBSTEPS))
         self._phi, self._u = self.names.index("phi"), self.names.index("u")
+        self._sensors = rs.ship_sensors()  # type: ignore[attr-defined]
         self.reset()
 
     def reset(self) -> tuple[str, str] | None:
@@ -116,6 +118,8 @@ class ShipTruthLoop:
         self.y = np.empty((n, self.nx))
         self.u, self.rates = np.empty((n, m)), np.empty((n, 2))
         self.k = 0
+        if self._sensors is not None:
+            self._sensors.reset()
         x0 = self.resolved.x0
         fin0 = float(x0[self.names.index("alpha_m")]) if self.truth.has_fins else 0.0
         self._acted = self.problem.command(float(x0[self.names.index("delta")]), fin0)  # type: ignore[attr-defined]
@@ -143,10 +147,17 @@ class ShipTruthLoop:
         return self._acted.copy()
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
-        """The measurement of the current sample and the true state (the same: no sensors)."""
+        """The measurement of the current sample and the true state (call once per sample).
+
+        Without ``[sensors]`` both are the true state; with them the measurement is the
+        sensors' (over the state vector, NaN where a channel is not measured).
+        """
         y = self.y[self.k]
-        y[:] = self.x[self.k]
-        return y, y
+        if self._sensors is None:
+            y[:] = self.x[self.k]
+            return y, y
+        y[:] = self._sensors.measure(self.k, self.x[self.k])
+        return y, self.x[self.k]
 
     def advance(self, command: ArrayLike, compute_time: float = 0.0) -> tuple[str, str] | None:
         """Simulate the current sample under ``command`` (a vector over :attr:`inputs`)."""

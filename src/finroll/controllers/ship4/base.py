@@ -75,8 +75,10 @@ class ShipControllerBase:
         return self.problem.Ts
 
     def observe(self, estimate: Estimate) -> None:
-        """Take the estimate of this sample (before ``step``)."""
+        """Take the estimate of this sample (before ``step``); feed the wave source."""
         self.estimate = estimate
+        if self.wave_source is not None:
+            self.wave_source.feed(estimate)
 
     def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
         """Clear internal state; the rudder and the fin held at their initial angles."""
@@ -87,6 +89,8 @@ class ShipControllerBase:
             rudder if math.isfinite(rudder) else 0.0, fin if math.isfinite(fin) else 0.0
         )
         self.estimate = None
+        if self.wave_source is not None:
+            self.wave_source.clear()
 
     def clip(self, rudder: float, fin: float = 0.0) -> np.ndarray:
         """The command vector of a rudder and a fin command [rad], within their limits."""

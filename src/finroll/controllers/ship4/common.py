@@ -182,6 +182,17 @@ class BandWeighting:
         self.Q += C_roll.T @ np.diag([q_p, q_phi]) @ C_roll
         self._started = False
 
+    def disturbance(self, E: np.ndarray) -> np.ndarray:
+        """The augmented model's input matrix of the loads ``d`` entering the model as
+        ``x+ = A x + B u + E d``: the low-pass filter sees them through ``A x + B u + E d``,
+        the high-pass filter's state does not."""
+        n = E.shape[0]
+        Ea = np.zeros((self.A.shape[0], E.shape[1]))
+        Ea[:n] = E
+        if self.low is not None:
+            Ea[n : n + 3] = (1.0 - self.low.a) * E[:3]
+        return Ea
+
     def reset(self) -> None:
         """The filters start at rest on the next state they see."""
         self._started = False

@@ -30,8 +30,14 @@ The rate constraint is the rudder's rate limit exactly: the servo
 ``T_R delta' = delta_c - delta`` turns at ``(delta_c - delta) / T_R`` at the start of a
 sample and slower after (its largest rate), so keeping ``|delta_c - delta| <= T_R delta'_max``
 keeps the truth's servo off its rate limit and in the linear range the model predicts (the
-same for the fins' actuator). The MPC predicts no wave (no preview, no wave estimate on this
-plant yet).
+same for the fins' actuator).
+
+The wave: by default the MPC predicts none (``d = 0`` over the horizon). With
+``wave_estimate = true`` and an estimator with a wave model (``kalman``,
+:mod:`finroll.estimation.ship_filter`) the prediction is ``x_{k+1} = A x_k + B u_k + E d_k``
+with ``d_k`` the estimate's held-equivalent loads ``[Y_w, K_w, N_w]`` over the horizon, as
+the 1-DOF MPCs take the estimated wave: the loads move only the QP's linear term
+(``F x_0 + F_d D``) and the rate rows' right-hand sides.
 
 A solve that OSQP does not finish to its tolerance is applied when usable (INACCURATE);
 otherwise (INFEASIBLE, FAILED) the fallback is the unconstrained LQ gain of the same weights,
@@ -48,6 +54,7 @@ from scipy import linalg, sparse
 
 from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
+from finroll.controllers.estimate import EstimatedWave
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
 from finroll.controllers.ship4.common import BandWeighting, dlqr
@@ -96,6 +103,11 @@ class ShipMPCOptions(Options):
         within=Interval(0.0, 10.0, lo_open=True),
         optional=True,
     )
+    wave_estimate: bool = opt.flag(
+        False,
+        "Predict with the estimator's loads (needs an estimator with a wave model, e.g. "
+        "estimator=kalman); false: no wave over the horizon.",
+    )
     eps_abs: float = opt.real(1e-6, "OSQP's absolute tolerance.", within=POSITIVE)
     eps_rel: float = opt.real(1e-6, "OSQP's relative tolerance.", within=POSITIVE)
     max_iter: int = opt.integer(4000, "OSQP's iteration limit.", within=Interval(1))
@@ -117,13 +129,16 @@ class _ShipMPC(ShipControllerBase):
         lat, lim = problem.lateral, problem.limits
         states = ("v", "r", "psi", "p", "phi", "delta") + (("alpha_m",) if self.fins else ())
         inputs = ("delta_c",) + (("alpha_c",) if self.fins else ())
-        A, B, _ = lat.select(states, inputs)
+        A, B, E = lat.select(states, inputs)
         self._rows = [lat.index(k) for k in states]
         n, m, N = len(states), len(inputs), o.horizon
         self._band = BandWeighting(
             A, B, (o.q_r, o.q_psi, o.q_p, o.q_phi), o.lowpass, o.highpass, problem.Ts
         )
         A, B, Q = self._band.A, self._band.B, self._band.Q
+        self._E = self._band.disturbance(E)
+        if o.wave_estimate:
+            self.wave_source = EstimatedWave(n_loads=3)
         n = A.shape[0]
         R = o.rho * np.diag(np.array([o.r_rudder] + ([o.r_fin] if self.fins else [])))
         self.K, P = dlqr(A, B, Q, R)
@@ -155,17 +170,25 @@ class _ShipMPC(ShipControllerBase):
         weights = linalg.block_diag(*([Q] * (N - 1)), P)
         hessian = 2.0 * (gamma.T @ weights @ gamma + np.kron(np.eye(N), R))
         self._F = 2.0 * gamma.T @ weights @ phi
+        nd = self._E.shape[1]  # the loads: the same convolution with E instead of B
+        gamma_d = np.zeros((N * n, N * nd))
+        for k in range(N):
+            for j in range(k + 1):
+                gamma_d[k * n : (k + 1) * n, j * nd : (j + 1) * nd] = powers[k - j] @ self._E
+        self._Fd = 2.0 * gamma.T @ weights @ gamma_d
         select = np.zeros((m, n))
         for j, i in enumerate(self._servo):
             select[j, i] = 1.0
         # u_k - S x_k = (E_k - S G_(k-1)) U - S Phi_(k-1) x_0, k = 1..N-1
         rate = np.zeros(((N - 1) * m, N * m))
         self._rate_x = np.zeros(((N - 1) * m, n))
+        self._rate_d = np.zeros(((N - 1) * m, N * nd))
         for k in range(1, N):
             rows = slice((k - 1) * m, k * m)
             rate[rows, k * m : (k + 1) * m] = np.eye(m)
             rate[rows] -= select @ gamma[(k - 1) * n : k * n]
             self._rate_x[rows] = select @ phi[(k - 1) * n : k * n]
+            self._rate_d[rows] = select @ gamma_d[(k - 1) * n : k * n]
         self._Aqp = sparse.csc_matrix(np.vstack([np.eye(N * m), rate]))
         big = osqp.constant("OSQP_INFTY")
         self._l = np.concatenate(
@@ -206,13 +229,18 @@ class _ShipMPC(ShipControllerBase):
         x0 = self._band.augment(self.problem.lateral_state(x)[self._rows])
         lo, hi = self._l.copy(), self._u.copy()
         moved = self._rate_x @ x0  # S x_k's free response
+        q = self._F @ x0
+        if self.wave_source is not None:  # the estimated loads over the horizon
+            D = np.asarray(self.wave_source(t, N), dtype=float).reshape(-1)
+            q += self._Fd @ D
+            moved += self._rate_d @ D
         lo[N * m :] += moved
         hi[N * m :] += moved
         servo0 = x0[self._servo]
         first = slice(0, m)
         lo[first] = np.maximum(-self._umax, servo0 - self._step_max)
         hi[first] = np.minimum(self._umax, servo0 + self._step_max)
-        self._solver.update(q=self._F @ x0, l=lo, u=hi)
+        self._solver.update(q=q, l=lo, u=hi)
         res = self._solver.solve(raise_error=False)
         status = _STATUS.get(int(res.info.status_val), Status.FAILED)
         try:

@@ -55,7 +55,7 @@ from finroll.plant.son_nomoto.params import SonNomotoParams
 from finroll.plant.waves import IrregularSea, _sum_cos
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
-__all__ = ["NarrowbandRollSea", "ShipIrregularSea", "length_factors"]
+__all__ = ["NarrowbandRollSea", "ShipIrregularSea", "length_factors", "load_coefficients"]
 
 
 def length_factors(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +66,24 @@ def length_factors(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     s0 = np.where(small, 1.0 - xi**2 / 6.0, np.sin(safe) / safe)
     s1 = np.where(small, xi / 3.0 - xi**3 / 30.0, (np.sin(safe) - safe * np.cos(safe)) / safe**2)
     return s0, s1
+
+
+def load_coefficients(ship: SonNomotoParams, k: np.ndarray, heading: float) -> np.ndarray:
+    """``[Y_w, K_w, N_w]`` per radian of effective slope of components of wavenumbers ``k``
+    [rad/m] at wave heading ``heading`` [rad], shape (3, len(k)) [N, N m, N m] (module
+    docstring: ``Y_w`` and ``K_w`` in phase with the slope, ``N_w`` a quarter period behind)."""
+    data = ship.data
+    s0, s1 = length_factors(k * np.cos(heading) * data.L / 2.0)
+    kd = k * data.d
+    depth = np.where(kd > 1e-8, -np.expm1(-kd) / np.where(kd > 1e-8, kd, 1.0), 1.0)
+    weight = ship.Delta
+    return np.vstack(
+        [
+            weight * depth * s0,
+            ship.wave_slope_coefficient * weight * data.GM * s0 * np.ones_like(k),
+            weight * depth * (data.L / 2.0) * s1,
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -85,19 +103,8 @@ class ShipIrregularSea:
     coefficients: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        data, sea = self.ship.data, self.sea
-        k, slope = sea.k_i, sea.slope_amplitude_i  # slope: k a sin(chi), signed
-        s0, s1 = length_factors(k * np.cos(sea.heading) * data.L / 2.0)
-        kd = k * data.d
-        depth = np.where(kd > 1e-8, -np.expm1(-kd) / np.where(kd > 1e-8, kd, 1.0), 1.0)
-        weight = self.ship.Delta
-        coef = np.vstack(
-            [
-                weight * depth * s0 * slope,
-                self.ship.wave_slope_coefficient * weight * data.GM * s0 * slope,
-                weight * depth * (data.L / 2.0) * s1 * slope,
-            ]
-        )
+        sea = self.sea  # slope: k a sin(chi), signed
+        coef = load_coefficients(self.ship, sea.k_i, sea.heading) * sea.slope_amplitude_i
         coef.flags.writeable = False
         object.__setattr__(self, "coefficients", coef)
 
