@@ -2,7 +2,7 @@
 
 ``finroll rrd-study [--out DIR] [--seas sn-narrowband,sn-swell] [--controllers ...]
 [--seeds 1-3] [--held-out-seeds 11-13] [--duration S] [--rudder rrd|course-keeping]
-[--workers N]`` runs (or resumes) :func:`finroll.studies.rrd.run_rrd_study` and writes its
+[--sensors none|default] [--workers N]`` runs (or resumes) :func:`finroll.studies.rrd.run_rrd_study` and writes its
 report (:func:`finroll.report.rrd.write_rrd_report`: ``rrd.json``, ``report.md``,
 ``report.html``). Exit 2 for a usage error, 1 when some runs of a point were not ok (those
 points are left out and named on stderr).
@@ -43,18 +43,30 @@ def cmd_rrd_study(args: argparse.Namespace) -> int:
     from finroll.scenario import load_scenario
     from finroll.studies.rrd import GRIDS, SEAS, RRDSpec, run_rrd_study
     from finroll.studies.rrd_compare import STUDY_METRICS
+    from finroll.variant_runs import check_variant
+    from finroll.variants import VariantError, parse_variants
 
     out = check_output_dir(args.out)
-    seas, controllers = _names(args.seas or ",".join(SEAS)), _names(args.controllers)
+    seas = _names(args.seas or ",".join(SEAS))
     for sea in seas:
         if load_scenario(sea).family != "ship4":
             raise UsageError(f"--seas {sea}: not a container-ship scenario")
-    unknown = [c for c in controllers if c not in GRIDS]
-    if unknown or not controllers:
-        raise UsageError(f"--controllers: choose from {', '.join(GRIDS)} (got {args.controllers})")
+    try:
+        variants = parse_variants(args.controllers)
+        for v in variants:
+            check_variant(v)
+    except VariantError as exc:
+        raise UsageError(str(exc)) from None
+    unknown = [v.name for v in variants if v.controller not in GRIDS]
+    if unknown:
+        raise UsageError(
+            f"--controllers: {', '.join(unknown)}: the base controller must be one of "
+            f"{', '.join(GRIDS)} (its grid is the study's)"
+        )
     spec = RRDSpec(
         seas=seas,
-        controllers=controllers,
+        controllers=tuple(variants),
+        sensors=args.sensors,
         seeds=args.seeds,
         held_out_seeds=args.held_out_seeds,
         duration_s=args.duration,
@@ -78,7 +90,15 @@ def add_rrd_command(subparsers: Any) -> None:
     p.add_argument(
         "--controllers",
         default="rrd-lq,rrd-mpc,fins-lq,rrd-fins-mpc",
-        help="comma-separated, of the study's grids",
+        help="comma-separated variants of the study's controllers, e.g. "
+        "'rrd-mpc+kf=rrd-mpc[estimator=kalman;wave_estimate=true]' (each runs its base's grid)",
+    )
+    p.add_argument(
+        "--sensors",
+        choices=("none", "default"),
+        default="none",
+        help="'default': the ship's default [sensors] on every sea (entries with an estimator "
+        "read them; 'ideal' ones the true state)",
     )
     p.add_argument("--seeds", type=seed_list, default=(1, 2, 3), help="training seeds (1-3)")
     p.add_argument(

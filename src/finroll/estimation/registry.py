@@ -22,9 +22,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ESTIMATORS",
+    "PLANT_NAMES",
     "EstimatorChoice",
     "EstimatorEntry",
-    "PLANT_NAMES",
     "check_estimator_name",
     "check_estimator_plant",
     "estimator_choice",

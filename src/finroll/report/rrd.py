@@ -60,6 +60,7 @@ def rrd_document(data: dict[str, Any]) -> Document:
             ]
             doc.table(["options", *(t for _, t in _FRONT)], rows)
         _mpc_section(doc, d)
+        _pairs_section(doc, d)
         _combined_section(doc, d)
         doc.figure(f"{sea}-fronts.png", plot_rrd_fronts(d), f"{sea}: held-out fronts.")
     return doc
@@ -100,6 +101,25 @@ def _mpc_section(doc: Document, d: dict[str, Any]) -> None:
         ],
         rows,
     )
+
+
+def _pairs_section(doc: Document, d: dict[str, Any]) -> None:
+    pairs = d.get("rudder_pairs") or {}
+    if not pairs:
+        return
+    doc.heading("Rudder-only entries pairwise, at equal RMS rudder and heading error", level=3)
+    variants = d.get("variants", {})
+    if variants:
+        doc.paragraph(
+            "Entries: "
+            + "; ".join(f"{k} = {v}" for k, v in variants.items())
+            + f". Sensors: {d.get('sensors', 'none')}."
+        )
+    rows = [
+        [pair, c["n"], c["wins"], _num(c["mean_pp"]), _num(c["min_pp"]), _num(c["max_pp"])]
+        for pair, c in pairs.items()
+    ]
+    doc.table(["A - B", "points of A in B's hull", "A more", "mean [pp]", "min", "max"], rows)
 
 
 def _combined_section(doc: Document, d: dict[str, Any]) -> None:

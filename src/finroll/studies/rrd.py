@@ -20,6 +20,16 @@ Dask, resumable) in ``OUT/<sea>/train`` and ``OUT/<sea>/heldout``; ``OUT/rrd.jso
 points and the comparisons, ``OUT/report.md`` and ``report.html`` the tables
 (:mod:`finroll.report.rrd`). ``--rudder course-keeping`` runs the same study with the slow
 rudder (10 deg, 5 deg/s): what the rate limit costs.
+
+The controllers are variants (:mod:`finroll.variants`), e.g.
+``rrd-mpc+kf=rrd-mpc[estimator=kalman;wave_estimate=true]``: each runs its base controller's
+grid with its own options and estimator, under its label. ``sensors = "default"`` adds the
+container ship's default ``[sensors]`` (:class:`~finroll.scenario.sensing.SensorSpec`, seed
+0) to every sea, so that the entries with an estimator read noisy sensors on the same waves
+as the others; an entry on ``ideal`` reads the true state (the perfect-information
+yardstick), so a fair comparison gives every formulation a filter (``rrd-lq+kf=rrd-lq
+[estimator=kalman]``). Every pair of rudder-only entries (bases ``rrd-lq``, ``rrd-mpc``) is
+compared at equal RMS rudder and heading error (``rudder_pairs``).
 """
 
 from __future__ import annotations
@@ -40,6 +50,7 @@ from finroll.studies.rrd_compare import (
     summarize,
 )
 from finroll.sweep import read_results, run_campaign, sweep_config_from_dict
+from finroll.variants import Variant, check_unique, format_variant, parse_variant
 
 __all__ = ["EFFORTS", "GRIDS", "SEAS", "RRDSpec", "run_rrd_study", "scenario_toml"]
 
@@ -72,6 +83,11 @@ class RRDSpec:
     held_out_seeds: tuple[int, ...] = (11, 12, 13)
     duration_s: float | None = None
     rudder: str | None = None
+    sensors: str = "none"
+
+    def variants(self) -> list[Variant]:
+        """The controllers as variants (a plain name is its own variant)."""
+        return [c if isinstance(c, Variant) else parse_variant(c) for c in self.controllers]
 
 
 @dataclass
@@ -113,9 +129,11 @@ def scenario_toml(sc: Scenario) -> str:
 
 def _base(sea: str, spec: RRDSpec, out: Path) -> str:
     """The campaign base of ``sea``: its name, or a file with the study's changes."""
-    if spec.rudder is None and spec.duration_s is None:
+    if spec.rudder is None and spec.duration_s is None and spec.sensors == "none":
         return sea
     sc = load_scenario(sea)
+    if spec.sensors == "default" and sc.sensors is None:
+        sc = sc.replace(sensor_seed=0)  # the defaults
     if spec.duration_s is not None:
         sc = sc.replace(duration=spec.duration_s, transient=min(sc.transient, spec.duration_s / 4))
     if spec.rudder is not None:
@@ -130,10 +148,34 @@ def _label(name: str, options: dict[str, float]) -> str:
     return name + "@" + ",".join(f"{k}={v:g}" for k, v in options.items())
 
 
+@dataclass(frozen=True)
+class _Entry:
+    """One grid point of one variant: its variant's label, base controller, options and
+    estimator."""
+
+    variant: str
+    controller: str
+    options: dict[str, Any]
+    estimator: str | None
+
+    def table(self) -> dict[str, Any]:
+        est = {} if self.estimator is None else {"estimator": self.estimator}
+        return {"controller": self.controller, "options": self.options, **est}
+
+
+def _entries(variants: Sequence[Variant]) -> dict[str, _Entry]:
+    out = {}
+    for v in variants:
+        for grid in GRIDS[v.controller]:
+            options = {**v.options_dict, **grid}
+            out[_label(v.name, grid)] = _Entry(v.name, v.controller, options, v.estimator)
+    return out
+
+
 def _campaign(
     name: str,
     base: str,
-    entries: dict[str, tuple[str, dict]],
+    entries: dict[str, _Entry],
     seeds: Sequence[int],
     out: Path,
     run: dict,
@@ -142,7 +184,7 @@ def _campaign(
         {
             "campaign": {"name": name, "base": base},
             "axes": {"controllers": list(entries), "seeds": list(seeds)},
-            "controllers": {k: {"controller": c, "options": o} for k, (c, o) in entries.items()},
+            "controllers": {k: e.table() for k, e in entries.items()},
         },
         source=f"<rrd {name}>",
     )
@@ -169,24 +211,26 @@ def run_rrd_study(
 ) -> RRDResult:
     """Run (or resume) the study into ``out`` (module docstring)."""
     out = Path(out)
-    unknown = [c for c in spec.controllers if c not in GRIDS]
+    variants = spec.variants()
+    unknown = [v.name for v in variants if v.controller not in GRIDS]
     if unknown:
         raise FinrollError(f"--controllers: {unknown} are not in the study ({', '.join(GRIDS)})")
+    check_unique(variants)
     if set(spec.seeds) & set(spec.held_out_seeds):
         raise FinrollError("--held-out-seeds: must not repeat a training seed")
     result = RRDResult()
     run = {"workers": workers, "progress": progress}
     for sea in spec.seas:
         base = _base(sea, spec, out)
-        entries = {_label(c, o): (c, o) for c in spec.controllers for o in GRIDS[c]}
+        entries = _entries(variants)
         train = _points(
             _campaign(f"{sea}-train", base, entries, spec.seeds, out / sea / "train", run),
             result.failed,
         )
         kept: dict[str, list[str]] = {}
-        for c in spec.controllers:
-            pts = [{"label": k, **p} for k, p in train.items() if entries[k][0] == c]
-            kept[c] = [p["label"] for p in pareto(pts, EFFORTS[c])]
+        for v in variants:
+            pts = [{"label": k, **p} for k, p in train.items() if entries[k].variant == v.name]
+            kept[v.name] = [p["label"] for p in pareto(pts, EFFORTS[v.controller])]
         chosen = {k: entries[k] for labels in kept.values() for k in labels}
         held = _points(
             _campaign(
@@ -200,21 +244,29 @@ def run_rrd_study(
 
 def _analyse(
     spec: RRDSpec,
-    entries: dict[str, tuple[str, dict]],
+    entries: dict[str, _Entry],
     kept: dict[str, list[str]],
     train: dict[str, dict[str, Any]],
     held: dict[str, dict[str, Any]],
 ) -> dict[str, Any]:
     fronts = {
-        c: [{"params": entries[k][1], **held[k]} for k in labels if k in held]
+        c: [{"params": entries[k].options, **held[k]} for k in labels if k in held]
         for c, labels in kept.items()
     }
     out: dict[str, Any] = {
         "seeds": list(spec.seeds),
         "held_out_seeds": list(spec.held_out_seeds),
         "rudder": spec.rudder or "rrd",
+        "sensors": spec.sensors,
+        "variants": {v.name: format_variant(v) for v in spec.variants()},
         "fronts": fronts,
-        "grid": {k: {"params": entries[k][1], **p} for k, p in train.items()},
+        "grid": {k: {"params": entries[k].options, **p} for k, p in train.items()},
+    }
+    rudder = [v.name for v in spec.variants() if v.controller in ("rrd-lq", "rrd-mpc")]
+    out["rudder_pairs"] = {
+        f"{a} - {b}": _summary(equal_rudder_and_heading(fronts[a], fronts[b]))
+        for a, b in itertools.permutations(rudder, 2)
+        if fronts.get(a) and fronts.get(b)
     }
     if fronts.get("rrd-mpc") and fronts.get("rrd-lq"):
         out["mpc_vs_lq"] = equal_rudder_and_heading(fronts["rrd-mpc"], fronts["rrd-lq"])
@@ -224,3 +276,8 @@ def _analyse(
             fronts["rrd-fins-mpc"], fronts["rrd-mpc"] + fronts.get("rrd-lq", []), fronts["fins-lq"]
         )
     return out
+
+
+def _summary(cmp: dict[str, Any]) -> dict[str, Any]:
+    """A pair's comparison without its matches (``n``, ``wins``, mean, min, max [pp])."""
+    return {k: v for k, v in cmp.items() if k != "matches"}
