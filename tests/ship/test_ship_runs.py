@@ -112,7 +112,8 @@ def test_the_ship_scenarios_are_the_issues_seas() -> None:
     ("table", "match"),
     [
         ({"plant": {"preset": "paper"}, "sea": {"type": "narrowband"}}, "container ship only"),
-        ({"sensors": {"roll_noise_std_deg": 0.1}}, r"does not support \[sensors\]"),
+        ({"noise": {"roll_std_deg": 0.1}}, r"does not support \[noise\]"),
+        ({"estimator": {"name": "ekf"}}, "'ekf' does not work on the container ship"),
         ({"controller": {"preview": True}}, "does not support controller.preview"),
         ({"sea": {"type": "regular"}}, "not a sea of the container ship"),
         ({"initial": {"fin0_deg": 1.0}}, "has no fins"),

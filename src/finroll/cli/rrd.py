@@ -2,10 +2,11 @@
 
 ``finroll rrd-study [--out DIR] [--seas sn-narrowband,sn-swell] [--controllers ...]
 [--seeds 1-3] [--held-out-seeds 11-13] [--duration S] [--rudder rrd|course-keeping]
-[--sensors none|default] [--workers N]`` runs (or resumes) :func:`finroll.studies.rrd.run_rrd_study` and writes its
-report (:func:`finroll.report.rrd.write_rrd_report`: ``rrd.json``, ``report.md``,
-``report.html``). Exit 2 for a usage error, 1 when some runs of a point were not ok (those
-points are left out and named on stderr).
+[--sensors none|default] [--workers N]`` runs (or resumes)
+:func:`finroll.studies.rrd.run_rrd_study` and writes its report
+(:func:`finroll.report.rrd.write_rrd_report`: ``rrd.json``, ``report.md``, ``report.html``).
+Exit 2 for a usage error, 1 when some runs of a point were not ok (those points are left out
+and named on stderr).
 """
 
 from __future__ import annotations

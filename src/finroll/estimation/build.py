@@ -60,11 +60,10 @@ def build_kalman(resolved: ResolvedScenario, options: KalmanOptions) -> Any:
 def ship_augmented_model(resolved: ResolvedScenario, options: KalmanOptions) -> Any:
     """The augmented lateral model of a container-ship scenario with the wave model of
     ``options`` (:mod:`finroll.estimation.ship_filter`)."""
-    from finroll.estimation.ship_filter import MEASURED, build_ship_augmented
+    from finroll.estimation.ship_filter import MEASURED, SHIP_CHANNELS, build_ship_augmented
     from finroll.estimation.ship_waves import design_ship_wave_model
-    from finroll.simulation.sensors import SHIP_CHANNELS
 
-    problem = resolved.problem
+    problem: Any = resolved.problem  # a ShipControlProblem
     wave, variances = design_ship_wave_model(
         options.wave_model, resolved.sea, problem.params, order=options.order, zeta=options.zeta
     )

@@ -42,8 +42,25 @@ from finroll.estimation.augmented import FIN_STATE_NOISE
 from finroll.estimation.kalman import kalman_gain
 from finroll.estimation.wave_models import WaveModel, van_loan
 
-__all__ = ["MEASURED", "ShipAugmentedModel", "ShipKalmanFilter", "build_ship_augmented"]
+__all__ = [
+    "MEASURED",
+    "SHIP_CHANNELS",
+    "ShipAugmentedModel",
+    "ShipKalmanFilter",
+    "build_ship_augmented",
+]
 
+#: The measured channels of the container ship, in the order their white noise is drawn
+#: (:class:`~finroll.simulation.sensors.ShipSensors`), with the ``[sensors]`` field
+#: (:class:`~finroll.scenario.sensing.SensorSpec`) of each one's standard deviation.
+SHIP_CHANNELS = (
+    ("phi", "roll_noise_std"),
+    ("p", "rate_noise_std"),
+    ("r", "yaw_rate_noise_std"),
+    ("psi", "heading_noise_std"),
+    ("delta", "rudder_noise_std"),
+    ("alpha_m", "fin_noise_std"),
+)
 #: The lateral states a ship's sensors measure (the fin angle only when fitted and measured).
 MEASURED = ("r", "psi", "p", "phi", "delta", "alpha_m")
 _R_FLOOR = 1e-14

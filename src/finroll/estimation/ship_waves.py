@@ -97,8 +97,8 @@ def _binned(we: np.ndarray, freq: np.ndarray, power: np.ndarray) -> np.ndarray:
 def _nominal(sea: Any, ship: SonNomotoParams) -> tuple[Any, ...]:
     """What a design reads of a sea: its nominal description, never its seed."""
     if isinstance(sea, NarrowbandRollSea):
-        keys = ("speed", "omega", "zeta", "gain", "noise_step", "omega_max")
-        return ("narrowband", *(getattr(sea, k) for k in keys), repr(ship))
+        narrow = ("speed", "omega", "zeta", "gain", "noise_step", "omega_max")
+        return ("narrowband", *(getattr(sea, k) for k in narrow), repr(ship))
     base = sea.sea
     keys = ("Hs", "Tp", "spectrum", "gamma", "heading", "speed", "omega_min", "omega_max")
     return ("irregular", *(getattr(base, k) for k in keys), repr(ship))

@@ -267,15 +267,6 @@ class ShipResolvedScenario(ResolvedScenario):
         (n_steps, len(x0))."""
         return np.zeros((self.n_steps, self.x0.size))
 
-    def ship_sensors(self) -> Any:
-        """The run's :class:`~finroll.simulation.sensors.ShipSensors` (None without
-        ``[sensors]``: the measurement is the true state)."""
-        if self.sensors is None:
-            return None
-        from finroll.simulation.sensors import ShipSensors
-
-        return ShipSensors(self.sensors, self.n_steps, self.Ts, _state_names(self.ship_truth))
-
 
 def sea_frequency(sea: Any) -> float | None:
     """The peak encounter frequency [rad/s] of a ship sea (the filter's for the narrowband)."""

@@ -22,6 +22,7 @@ from collections import deque
 
 import numpy as np
 
+from finroll.estimation.ship_filter import SHIP_CHANNELS
 from finroll.scenario.sensing import SensorSpec
 
 __all__ = ["SHIP_CHANNELS", "Sensors", "ShipSensors"]
@@ -95,18 +96,6 @@ class Sensors:
         y = self._filtered + self.bias[k] + self.noise[k]
         y[self._absent] = math.nan
         return y
-
-
-#: The measured channels of the container ship, in the order their white noise is drawn,
-#: with the :class:`SensorSpec` field of each one's standard deviation.
-SHIP_CHANNELS = (
-    ("phi", "roll_noise_std"),
-    ("p", "rate_noise_std"),
-    ("r", "yaw_rate_noise_std"),
-    ("psi", "heading_noise_std"),
-    ("delta", "rudder_noise_std"),
-    ("alpha_m", "fin_noise_std"),
-)
 
 
 class ShipSensors(Sensors):

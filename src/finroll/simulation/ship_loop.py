@@ -29,6 +29,7 @@ from finroll.plant.son_nomoto.model import TRUTH_SUBSTEPS, SonNomotoModel
 from finroll.plant.son_nomoto.params import SonNomotoParams
 from finroll.scenario import ResolvedScenario
 from finroll.simulation.outcome import DIVERGED, FAILED, OK
+from finroll.simulation.sensors import ShipSensors
 from finroll.simulation.ship_result import ShipSimResult
 from finroll.simulation.truth import sample_times
 from finroll.units import from_deg, to_deg
@@ -107,7 +108,9 @@ class ShipTruthLoop:
         self.t = t_fine[::_FINE]
         self._step = _Step(self.model.truth_step(self.Ts, TRUTH_SUBSTEPS))
         self._phi, self._u = self.names.index("phi"), self.names.index("u")
-        self._sensors = rs.ship_sensors()  # type: ignore[attr-defined]
+        self._sensors = (
+            None if rs.sensors is None else ShipSensors(rs.sensors, self.n, self.Ts, self.names)
+        )
         self.reset()
 
     def reset(self) -> tuple[str, str] | None:

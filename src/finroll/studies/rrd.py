@@ -78,7 +78,7 @@ class RRDSpec:
     """What the study runs (module docstring)."""
 
     seas: tuple[str, ...] = SEAS
-    controllers: tuple[str, ...] = tuple(GRIDS)
+    controllers: tuple[str | Variant, ...] = tuple(GRIDS)
     seeds: tuple[int, ...] = (1, 2, 3)
     held_out_seeds: tuple[int, ...] = (11, 12, 13)
     duration_s: float | None = None
