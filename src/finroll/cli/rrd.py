@@ -54,16 +54,19 @@ def cmd_rrd_study(args: argparse.Namespace) -> int:
             raise UsageError(f"--seas {sea}: not a container-ship scenario")
     try:
         variants = parse_variants(args.controllers)
-        for v in variants:
-            check_variant(v)
     except VariantError as exc:
         raise UsageError(str(exc)) from None
     unknown = [v.name for v in variants if v.controller not in GRIDS]
     if unknown:
         raise UsageError(
-            f"--controllers: {', '.join(unknown)}: the base controller must be one of "
-            f"{', '.join(GRIDS)} (its grid is the study's)"
+            f"--controllers: choose from {', '.join(GRIDS)} (the base controllers, whose grids "
+            f"are the study's; got {', '.join(unknown)})"
         )
+    try:
+        for v in variants:
+            check_variant(v)
+    except VariantError as exc:
+        raise UsageError(str(exc)) from None
     spec = RRDSpec(
         seas=seas,
         controllers=tuple(variants),
