@@ -171,6 +171,12 @@ def test_the_wave_estimating_mpc_away_from_its_limits_is_lq_with_feed_forward() 
     u_free = float(mpc_free.step(x, 0.0).u[0])
     assert u_free == pytest.approx(-(K @ x_lat)[0], rel=1e-5, abs=1e-8)
     assert abs(u - u_free) > 1e-3  # the loads moved the command
+    lq = make_controller(
+        "rrd-lq", problem, lowpass=None, highpass=None, wave_estimate=True, horizon=N
+    )
+    lq.reset(x, 0.0)
+    lq.observe(Estimate(0.0, x, predictor=lambda n: loads[:n], n_loads=3))
+    assert float(lq.step(x, 0.0).u[0]) == pytest.approx(u_ref, rel=1e-9)
 
 
 def test_the_ship_sensors_are_seeded_and_reproducible(swell) -> None:

@@ -15,6 +15,13 @@ filter (``highpass``, 0.05 rad/s: the roll loop ignores a steady heel, e.g. in a
 leaves the low frequencies, where the rudder's right-half-plane zero makes roll reduction
 costly, to the heading loop); the rudder angle itself is fed back unfiltered.
 
+With ``wave_estimate = true`` (``rrd-lq`` only; an estimator with a wave model, ``kalman``)
+the LQ-optimal feed-forward of the estimated loads over ``horizon`` samples is added: for
+``x+ = A x + B u + E d_k`` with known ``d_0 .. d_N-1`` (zero after) the optimal command is
+``-K x - (R + B'PB)^-1 B' sum_j (A_cl')^j P E d_j`` with ``A_cl = A - B K`` (dynamic
+programming; the unconstrained ``rrd-mpc`` of the same weights without band filters gives
+the same command). The feedback part keeps its band filters; the feed-forward is added to it.
+
 The weights are [F21]'s example's (``q_r`` 1000, ``q_psi`` 1, ``q_phi`` 10, ``r_rudder`` 5,
 per rad and rad/s) except ``q_p``: 1000 here instead of the example's 10000, which drives the
 20-degree rudder into saturation in the narrowband sea (the effort knob ``rho`` multiplies
@@ -29,6 +36,7 @@ import numpy as np
 
 from finroll.controllers import options as opt
 from finroll.controllers.base import StepResult
+from finroll.controllers.estimate import EstimatedWave
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
 from finroll.controllers.ship4.common import HighPass, LowPass, dlqr
@@ -89,6 +97,17 @@ class RRDLQOptions(_LQOptions):
         within=_BAND,
         optional=True,
     )
+    wave_estimate: bool = opt.flag(
+        False,
+        "Add the LQ feed-forward of the estimator's loads (needs an estimator with a wave "
+        "model, e.g. estimator=kalman).",
+    )
+    horizon: int = opt.integer(
+        20,
+        "Samples of predicted loads the feed-forward reads.",
+        unit="samples",
+        within=Interval(1, 200),
+    )
 
 
 class _RudderLQ(ShipControllerBase):
@@ -100,10 +119,20 @@ class _RudderLQ(ShipControllerBase):
         self.options = o = self.Options.parse(self.name, options)
         super().__init__(problem)
         lat = problem.lateral
-        A, B, _ = lat.select(RUDDER_STATES, ("delta_c",))
+        A, B, E = lat.select(RUDDER_STATES, ("delta_c",))
         q_p, q_phi = getattr(o, "q_p", 0.0), getattr(o, "q_phi", 0.0)
         Q = np.diag(np.array([0.0, o.q_r, o.q_psi, q_p, q_phi, 0.0], dtype=float))
-        self.K, self.P = dlqr(A, B, Q, np.array([[o.r_rudder * o.rho]]))
+        R = np.array([[o.r_rudder * o.rho]])
+        self.K, self.P = dlqr(A, B, Q, R)
+        self._ff: np.ndarray | None = None
+        if getattr(o, "wave_estimate", False):
+            self.wave_source = EstimatedWave(n_loads=3)
+            gain = -np.linalg.solve(R + B.T @ self.P @ B, B.T)  # (1, n)
+            Acl_T, term, rows = (A - B @ self.K).T, self.P @ E, []
+            for _ in range(o.horizon):  # (A_cl')^j P E, j = 0..N-1
+                rows.append((gain @ term)[0])
+                term = Acl_T @ term
+            self._ff = np.array(rows)  # (N, 3): u_ff = sum_j ff_j . d_j
         self._rows = [lat.index(k) for k in RUDDER_STATES]
         low, high = getattr(o, "lowpass", None), getattr(o, "highpass", None)
         self._low = None if low is None else LowPass(low, problem.Ts, 3)
@@ -129,6 +158,9 @@ class _RudderLQ(ShipControllerBase):
         if self._high is not None:
             fb[3:5] = self._high(roll)
         rudder = -float(self.K[0] @ fb)
+        if self._ff is not None and self.wave_source is not None:
+            loads = np.asarray(self.wave_source(t, self._ff.shape[0]), dtype=float)
+            rudder += float(np.sum(self._ff * loads))
         return StepResult(self.clip(rudder))  # type: ignore[arg-type]
 
 
