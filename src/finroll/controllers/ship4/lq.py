@@ -129,7 +129,7 @@ class _RudderLQ(ShipControllerBase):
             self.wave_source = EstimatedWave(n_loads=3)
             gain = -np.linalg.solve(R + B.T @ self.P @ B, B.T)  # (1, n)
             Acl_T, term, rows = (A - B @ self.K).T, self.P @ E, []
-            for _ in range(o.horizon):  # (A_cl')^j P E, j = 0..N-1
+            for _ in range(int(getattr(o, "horizon", 20))):  # (A_cl')^j P E, j = 0..N-1
                 rows.append((gain @ term)[0])
                 term = Acl_T @ term
             self._ff = np.array(rows)  # (N, 3): u_ff = sum_j ff_j . d_j
