@@ -246,3 +246,14 @@ def test_wave_estimate_without_a_wave_model_is_refused(swell) -> None:
     mpc = make_controller("rrd-mpc", rs.problem, wave_estimate=True)
     with pytest.raises(ScenarioError, match="has no wave model"):
         simulate(mpc, rs, estimator="ideal")
+
+
+def test_the_prediction_study_reads_the_roll_moment_ahead() -> None:
+    """``python -m finroll.studies.ship_prediction``: the narrowband moment (a resonator at
+    1 rad/s, period 6.3 s) is predicted better one sample ahead than half a period ahead,
+    and both better than predicting zero (nrmse 1)."""
+    from finroll.studies.ship_prediction import prediction_quality
+
+    rows = prediction_quality("sn-narrowband", "rrd-lq", horizon=7, duration=200.0)["rows"]
+    assert rows[0]["nrmse"] < rows[6]["nrmse"] < 1.0
+    assert rows[0]["correlation"] > 0.8 and rows[0]["roll_correlation"] > 0.8
