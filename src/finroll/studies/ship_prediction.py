@@ -72,7 +72,7 @@ def prediction_quality(
         raise RuntimeError(f"the run did not finish: {result.error}")
     Ts, n = rs.Ts, len(recorder.predictions)
     fine = (np.arange(n * _POINTS) + 0.5) * Ts / _POINTS
-    held = rs.loads(fine).reshape(3, n, _POINTS).mean(axis=2).T  # truth's loads per sample
+    held = rs.loads(fine).reshape(3, n, _POINTS)  # type: ignore[attr-defined].mean(axis=2).T  # truth's loads per sample
     first = int(np.ceil(rs.transient / Ts))
     pred = np.array(recorder.predictions)  # (n, horizon, 3)
     k = np.arange(first, n - horizon)
