@@ -57,11 +57,14 @@ def prediction_quality(
     """The prediction's normalised RMS error and correlation per step ahead (module
     docstring)."""
     from finroll.controllers.registry import make_controller
+    from finroll.errors import FinrollError
     from finroll.estimation.registry import make_estimator
     from finroll.scenario import load_scenario
     from finroll.simulation.harness import simulate
 
     sc = load_scenario(scenario)
+    if sc.family != "ship4":
+        raise FinrollError(f"--scenario {scenario}: not a container-ship scenario")
     sc = sc.replace(duration=duration, transient=min(sc.transient, duration / 4), seed=seed)
     if sc.sensors is None:
         sc = sc.replace(sensor_seed=0)
@@ -72,7 +75,8 @@ def prediction_quality(
         raise RuntimeError(f"the run did not finish: {result.error}")
     Ts, n = rs.Ts, len(recorder.predictions)
     fine = (np.arange(n * _POINTS) + 0.5) * Ts / _POINTS
-    held = rs.loads(fine).reshape(3, n, _POINTS)  # type: ignore[attr-defined].mean(axis=2).T  # truth's loads per sample
+    loads = rs.loads(fine)  # type: ignore[attr-defined]  # a ship scenario's
+    held = loads.reshape(3, n, _POINTS).mean(axis=2).T  # truth's loads per sample
     first = int(np.ceil(rs.transient / Ts))
     pred = np.array(recorder.predictions)  # (n, horizon, 3)
     k = np.arange(first, n - horizon)
@@ -122,7 +126,15 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if not 1 <= a.horizon <= 200:
         p.error(f"--horizon {a.horizon}: must be in [1, 200]")
-    out = prediction_quality(a.scenario, a.controller, a.horizon, a.duration, a.seed)
+    from finroll.errors import FinrollError
+
+    try:
+        out = prediction_quality(a.scenario, a.controller, a.horizon, a.duration, a.seed)
+    except FinrollError as exc:
+        p.error(str(exc).splitlines()[0])
+    except RuntimeError as exc:
+        print(f"{p.prog}: {exc}", file=sys.stderr)
+        return 1
     if a.json == "-":
         print(json.dumps(out, indent=2))
         return 0
