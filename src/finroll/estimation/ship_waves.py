@@ -254,7 +254,8 @@ def _fit_errors(model: WaveModel, spectra: ShipLoadSpectra, mask: np.ndarray) ->
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m finroll.estimation.ship_waves SCENARIO [--wave-model auto] [--order 4]``:
-    the wave model's fit per load (its ``info``) as JSON."""
+    the wave model's fit per load (its ``info``) and the fraction of the roll moment's
+    variance above 0.3, 0.44, 0.6 and 1 rad/s, as JSON."""
     import argparse
     import json
 
@@ -273,7 +274,11 @@ def main(argv: list[str] | None = None) -> int:
         model, _ = design_ship_wave_model(a.wave_model, rs.sea, rs.params, order=a.order)  # type: ignore[arg-type]
     except FinrollError as exc:
         p.error(str(exc).splitlines()[0])
-    print(json.dumps({"name": model.name, "nw": model.nw, **model.info}, indent=2))
+    spectra = ship_load_spectra(rs.sea, rs.params)  # type: ignore[arg-type]
+    S = spectra.S[1]
+    above = {f"{c:g}": float(S[spectra.we > c].sum() / S.sum()) for c in (0.3, 0.44, 0.6, 1.0)}
+    out = {"name": model.name, "nw": model.nw, **model.info}
+    print(json.dumps({**out, "K_w_variance_fraction_above_rad_s": above}, indent=2))
     return 0
 
 
