@@ -257,3 +257,18 @@ def test_the_prediction_study_reads_the_roll_moment_ahead() -> None:
     rows = prediction_quality("sn-narrowband", "rrd-lq", horizon=7, duration=200.0)["rows"]
     assert rows[0]["nrmse"] < rows[6]["nrmse"] < 1.0
     assert rows[0]["correlation"] > 0.8 and rows[0]["roll_correlation"] > 0.8
+
+
+def test_the_wave_fit_command_prints_the_fit_and_refuses_the_1dof_plant(capsys) -> None:
+    import json
+
+    from finroll.studies.ship_wave_fit import main
+
+    assert main(["sn-narrowband"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["loads"]["K_w"]["log10_rms_err"] < 0.01  # the sea's own filter
+    assert 0.0 < out["K_w_variance_fraction_above_rad_s"]["1"] < 1.0
+    with pytest.raises(SystemExit) as info:
+        main(["paper"])
+    assert info.value.code == 2
+    assert "not a container-ship scenario" in capsys.readouterr().err

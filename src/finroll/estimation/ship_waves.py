@@ -250,39 +250,3 @@ def _fit_errors(model: WaveModel, spectra: ShipLoadSpectra, mask: np.ndarray) ->
             "log10_rms_err": float(np.sqrt(np.mean(err**2))),
         }
     return out
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m finroll.estimation.ship_waves SCENARIO [--wave-model auto] [--order 4]``:
-    the wave model's fit per load (its ``info``) and the fraction of the roll moment's
-    variance above 0.3, 0.44, 0.6 and 1 rad/s, as JSON."""
-    import argparse
-    import json
-
-    from finroll.errors import FinrollError
-    from finroll.scenario import load_scenario
-
-    p = argparse.ArgumentParser(prog="python -m finroll.estimation.ship_waves")
-    p.add_argument("scenario")
-    p.add_argument("--wave-model", default="auto", choices=("auto", "spectrum", "resonator"))
-    p.add_argument("--order", type=int, default=4, choices=(2, 4, 6))
-    a = p.parse_args(argv)
-    try:
-        rs = load_scenario(a.scenario).resolve()
-        if rs.family != "ship4":
-            raise FinrollError(f"{a.scenario}: not a container-ship scenario")
-        model, _ = design_ship_wave_model(a.wave_model, rs.sea, rs.params, order=a.order)  # type: ignore[arg-type]
-    except FinrollError as exc:
-        p.error(str(exc).splitlines()[0])
-    spectra = ship_load_spectra(rs.sea, rs.params)  # type: ignore[arg-type]
-    S = spectra.S[1]
-    above = {f"{c:g}": float(S[spectra.we > c].sum() / S.sum()) for c in (0.3, 0.44, 0.6, 1.0)}
-    out = {"name": model.name, "nw": model.nw, **model.info}
-    print(json.dumps({**out, "K_w_variance_fraction_above_rad_s": above}, indent=2))
-    return 0
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())
