@@ -505,6 +505,38 @@ def test_killing_the_forkserver_costs_at_most_the_runs_in_flight(tmp_path):
     assert again.ran == 0 and again.total == 18
 
 
+def test_a_forkserver_that_dies_while_its_worker_is_idle_is_reported_and_replaced():
+    """The forkserver killed between two tasks (its worker idle, its exit read as the worker's).
+
+    The idle worker is an orphan that still holds its pipe: it is killed, the one warning
+    says the forkserver died, and the next task runs on a worker of a new forkserver.
+    """
+    import multiprocessing.forkserver as fs
+
+    from finroll.sweep.backends import ProcessBackend
+    from finroll.sweep.plan import group_tasks
+    from finroll.sweep.pool import PoolWarning
+
+    cfg = sweep_config_from_dict(
+        {
+            "campaign": {"name": "idle", "base": "ss5", "duration_s": 20.0, "transient_s": 5.0},
+            "axes": {"seeds": [1, 2], "controllers": ["passive"]},
+        }
+    )
+    tasks = group_tasks(plan_runs(cfg))
+    assert len(tasks) == 2
+    outcomes = []
+    with pytest.warns(PoolWarning, match="the forkserver of the local pool died") as caught:
+        for runs, rows in ProcessBackend(workers=1).results(tasks):
+            outcomes.append((runs, rows))
+            if len(outcomes) == 1:  # the first task's row: its worker is about to go idle
+                os.kill(fs._forkserver._forkserver_pid, signal.SIGKILL)
+                time.sleep(1.0)  # its "done" and the server's death reach the pool first
+    assert len([w for w in caught if issubclass(w.category, PoolWarning)]) == 1
+    assert [r.key for runs, _ in outcomes for r in runs] == [r.key for t in tasks for r in t.runs]
+    assert all(isinstance(rows, list) and rows[0]["status"] == "ok" for _, rows in outcomes)
+
+
 # Issue 19, item 13: with --workers 0 a run that crashes the process costs that run only -----------
 def _sweep_cli(cfg: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT / "tests")])}

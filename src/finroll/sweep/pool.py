@@ -195,8 +195,9 @@ class WorkerPool:
         try:
             while queue or any(w.task for w in workers):
                 for w in [w for w in workers if w.task is None and not w.proc.is_alive()]:
-                    _stop(w)  # died between tasks (the OOM killer): replaced below
-                    workers.remove(w)
+                    if _stop(w):  # its forkserver died while it was idle: it is replaced too
+                        self._forkserver_lost()
+                    workers.remove(w)  # died between tasks (the OOM killer): replaced below
                 while queue and (any(w.task is None for w in workers) or len(workers) < self._n):
                     idle = next((w for w in workers if w.task is None), None)
                     if idle is None:
