@@ -29,7 +29,8 @@ container ship's default ``[sensors]`` (:class:`~finroll.scenario.sensing.Sensor
 as the others; an entry on ``ideal`` reads the true state (the perfect-information
 yardstick), so a fair comparison gives every formulation a filter (``rrd-lq+kf=rrd-lq
 [estimator=kalman]``). Every pair of rudder-only entries (bases ``rrd-lq``, ``rrd-mpc``) is
-compared at equal RMS rudder and heading error (``rudder_pairs``).
+compared at equal RMS rudder and heading error (``rudder_pairs``: each pair's matches and
+summary, as ``mpc_vs_lq``).
 """
 
 from __future__ import annotations
@@ -264,7 +265,7 @@ def _analyse(
     }
     rudder = [v.name for v in spec.variants() if v.controller in ("rrd-lq", "rrd-mpc")]
     out["rudder_pairs"] = {
-        f"{a} - {b}": _summary(equal_rudder_and_heading(fronts[a], fronts[b]))
+        f"{a} - {b}": equal_rudder_and_heading(fronts[a], fronts[b])
         for a, b in itertools.permutations(rudder, 2)
         if fronts.get(a) and fronts.get(b)
     }
@@ -276,8 +277,3 @@ def _analyse(
             fronts["rrd-fins-mpc"], fronts["rrd-mpc"] + fronts.get("rrd-lq", []), fronts["fins-lq"]
         )
     return out
-
-
-def _summary(cmp: dict[str, Any]) -> dict[str, Any]:
-    """A pair's comparison without its matches (``n``, ``wins``, mean, min, max [pp])."""
-    return {k: v for k, v in cmp.items() if k != "matches"}
