@@ -121,6 +121,12 @@ SHIP_CONTROLLERS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
         ("osqp",),
     ),
     (
+        "rrd-rmpc-offline",
+        f"{_SHIP4}.rmpc_lmi:RRDScheduledRobustMPC",
+        "the paper's LMI robust MPC (Theorem 1) with the rudder: nested ellipsoids, gains offline",
+        ("cvxpy", "clarabel"),
+    ),
+    (
         "rrd-nmpc",
         f"{_SHIP4}.nmpc:RRDNonlinearMPC",
         "nonlinear MPC of heading and roll with the rudder on the 4-DOF model (IPOPT)",

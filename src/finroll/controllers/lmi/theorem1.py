@@ -45,7 +45,7 @@ import numpy as np
 import scipy.linalg
 
 from finroll import validate
-from finroll.controllers.lmi.blocks import cost_lmi
+from finroll.controllers.lmi.blocks import cost_lmi, cost_matrix
 from finroll.errors import ParameterError
 from finroll.validate import POSITIVE
 
@@ -301,24 +301,11 @@ def _rel_min_eig(M: np.ndarray) -> float:
 def lmi36_matrix(
     data: LMIData, Q: np.ndarray, Y: np.ndarray, gamma: float, xi: float
 ) -> np.ndarray:
-    """The 14x14 matrix of (36) in SI, built in numpy (block rows 3, 3, 4, 3, 1)."""
+    """The 14x14 matrix of (36) in SI, built in numpy (block rows 3, 3, 4, 3, 1):
+    :func:`~.blocks.cost_matrix` on the data."""
     d = data
     Y = np.asarray(Y).reshape(1, 3)
-    col = np.vstack(
-        [
-            np.sqrt(1 + d.eps) * (d.A @ Q + d.B @ Y),  # rows 3:6
-            np.sqrt(1 + 1 / d.eps) * d.W @ np.vstack([Q, Y]),  # rows 6:10
-            d.Qx_half @ Q,  # rows 10:13
-            np.sqrt(d.Ru) * Y,  # row 13
-        ]
-    )
-    M = np.zeros((14, 14))
-    M[:3, :3] = M[3:6, 3:6] = Q
-    M[3:, :3] = col
-    M[:3, 3:] = col.T
-    M[range(6, 10), range(6, 10)] = xi
-    M[range(10, 14), range(10, 14)] = gamma
-    return M
+    return cost_matrix(d.A, d.B, d.W, d.Qx_half, np.sqrt(d.Ru), d.eps, Q, Y, gamma, xi)
 
 
 def _bordered(corner: float, row: np.ndarray, Q: np.ndarray) -> np.ndarray:
