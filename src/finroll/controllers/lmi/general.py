@@ -345,11 +345,31 @@ def _rel_min_eig(M: np.ndarray) -> float:
     return float(eig[0] / max(np.max(np.abs(eig)), 1e-300))
 
 
+def _decrease(d: GeneralLMIData, Q: np.ndarray, Y: np.ndarray, gamma: float, xi: float) -> float:
+    """Minus the largest eigenvalue of (36) multiplied by ``P = Q^-1`` on both sides, in the
+    coordinates where ``Q`` is the identity: ``(1+eps) Acl' P Acl - P + (1+1/eps) / xi
+    [I; F]' W' W [I; F] + (Qx + F' Ru F) / gamma`` (``F = Y P``). Scale-free (``-P`` is
+    ``-I`` there), so a mode that does not decrease shows however small its entries of Q."""
+    try:
+        R = np.linalg.cholesky(0.5 * (Q + Q.T))
+    except np.linalg.LinAlgError:
+        return -np.inf
+    P = np.linalg.inv(0.5 * (Q + Q.T))
+    F = Y @ P
+    Acl, IF = d.A + d.B @ F, np.vstack([np.eye(d.n), F])
+    M = (1 + d.eps) * Acl.T @ P @ Acl - P + (1 + 1 / d.eps) / xi * IF.T @ d.W.T @ d.W @ IF
+    M += (d.Qx + F.T @ d.Ru @ F) / gamma
+    S = R.T @ M @ R
+    return -float(np.max(np.linalg.eigvalsh(0.5 * (S + S.T))))
+
+
 def check_general(
     data: GeneralLMIData, x: np.ndarray, Q: np.ndarray, Y: np.ndarray, gamma: float, xi: float
 ) -> LMICheck:
     """Every constraint rebuilt in numpy (SI) with its relative margin (:class:`LMICheck`):
-    keys ``"35"``, ``"36"``, ``"37"`` and ``"bound-i"`` per bound row."""
+    keys ``"35"``, ``"36"``, ``"37"``, ``"decrease"`` (:func:`_decrease`: (36)-(37) in
+    scale-free form; the relative eigenvalue margin of ``"36"`` alone passed solutions 10 %
+    past the largest tolerable remainder on the ship) and ``"bound-i"`` per bound row."""
     d = data
     n = d.n
     x = np.asarray(x, dtype=float).reshape(n)
@@ -358,6 +378,7 @@ def check_general(
     M36 = cost_matrix(d.A, d.B, d.W, d.Qx_half, d.Ru_half, d.eps, Q, Y, gamma, xi)
     margins = {"35": _rel_min_eig(border), "36": _rel_min_eig(M36)}
     margins["37"] = _rel_min_eig(Q - xi * np.eye(n))
+    margins["decrease"] = _decrease(d, Q, Y, gamma, xi)
     for i, (gu, gx, b) in enumerate(zip(d.G_u, d.G_x, d.bound, strict=True)):
         row = gu @ Y + gx @ Q
         peak2 = float(row @ np.linalg.solve(Q, row))  # max of (G_u F + G_x) x squared on E

@@ -24,6 +24,7 @@ a tolerance does not hide a mode that does not decrease (e.g. an uncontrollable 
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -123,7 +124,9 @@ def largest_remainder_weight(
     M = cp.bmat([[Q, AQ.T, WZ.T], [AQ, Q, z((n, n_w))], [WZ, z((n_w, n)), s * np.eye(n_w)]])
     problem = cp.Problem(cp.Minimize(s), [M >> 0, Q - Ti @ Ti.T >> 0])
     try:
-        problem.solve(solver="CLARABEL")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the status says "inaccurate" already
+            problem.solve(solver="CLARABEL")
     except cp.SolverError as err:
         return LargestRemainder(f"solver_error: {err}", None)
     if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or s.value is None:

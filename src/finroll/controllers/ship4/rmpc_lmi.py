@@ -29,11 +29,15 @@ LQ fallback. No guarantee holds against the waves either: an additive load, ``f~
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
 
 from finroll import validate
+from finroll.cache import content_key
 from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
 from finroll.controllers.lmi.general import GeneralLMI
@@ -51,6 +55,10 @@ __all__ = ["DEFAULT_ROLL_SCHEDULE", "RRDScheduledRobustMPC", "RRDScheduledRobust
 #: Default roll angles of the schedule [rad]: 8 levels, geometric from 10 deg to 0.25 deg.
 DEFAULT_ROLL_SCHEDULE = tuple(np.geomspace(from_deg(10.0), from_deg(0.25), 8).tolist())
 _INSIDE_TOL = 1e-9
+_Sequence = tuple[list[np.ndarray], list[np.ndarray], list[dict[str, Any]]]
+#: Offline sequences kept per process, by content.
+_SEQUENCES: OrderedDict[str, _Sequence] = OrderedDict()
+_SEQUENCES_KEPT = 8
 
 
 def _check_W(name: str, value: Any) -> str | float:
@@ -113,13 +121,13 @@ class RRDScheduledRobustMPC(ShipControllerBase):
     Attributes
     ----------
     design : ShipLMIDesign
-    Q, P : ndarray (M, n, n)
+    ellipsoids, P : ndarray (M, n, n)
         The nested ellipsoids and their inverses.
     F : ndarray (M, n)
         Their gains (``delta_c = F_i x``).
     table : list of dict
         One row per schedule level: roll [deg], status, gamma, kept.
-    K_lq : ndarray (1, n)
+    K_lqr : ndarray (1, n)
         The LQ fallback's gain (``delta_c = -K x``).
     """
 
@@ -143,9 +151,9 @@ class RRDScheduledRobustMPC(ShipControllerBase):
         )
         d = design.data
         reg = 1e-9 * np.eye(d.n)  # the unweighted states (u, v, delta) stay detectable
-        self.K_lq, _ = dlqr(d.A, d.B, d.Qx + reg, d.Ru)
+        self.K_lqr, _ = dlqr(d.A, d.B, d.Qx + reg, d.Ru)
         Qs, Fs, self.table = self._schedule(o.schedule)
-        self.Q = np.array(Qs).reshape(-1, d.n, d.n)
+        self.ellipsoids = np.array(Qs).reshape(-1, d.n, d.n)
         self.P = np.array([np.linalg.inv(Q) for Q in Qs]).reshape(-1, d.n, d.n)
         self.P = 0.5 * (self.P + self.P.transpose(0, 2, 1))
         self.F = np.array(Fs).reshape(-1, d.n)
@@ -155,9 +163,23 @@ class RRDScheduledRobustMPC(ShipControllerBase):
         self._servo = design.states.index("delta")
         self._step_max = problem.limits.rudder_step
 
-    def _schedule(
-        self, levels: tuple[float, ...]
-    ) -> tuple[list[np.ndarray], list[np.ndarray], list[dict[str, Any]]]:
+    def _schedule(self, levels: tuple[float, ...]) -> _Sequence:
+        """The nested solutions along ``levels``, solved once per data and levels in this
+        process (a sweep or a test builds the controller many times on the same ship)."""
+        d = self.design.data
+        parts: list[str | bytes] = [repr(levels), repr(self.design.states)]
+        for f in dataclasses.fields(d):
+            v = getattr(d, f.name)
+            parts.append(np.asarray(v, dtype=float).tobytes() if v is not None else b"none")
+        key = content_key(parts)
+        if key not in _SEQUENCES:
+            _SEQUENCES[key] = self._solve_schedule(levels)
+            while len(_SEQUENCES) > _SEQUENCES_KEPT:
+                _SEQUENCES.popitem(last=False)
+        _SEQUENCES.move_to_end(key)
+        return copy.deepcopy(_SEQUENCES[key])
+
+    def _solve_schedule(self, levels: tuple[float, ...]) -> _Sequence:
         d = self.design.data
         first, nested = GeneralLMI(d), GeneralLMI(d, nested=True)
         Qs: list[np.ndarray] = []
@@ -194,7 +216,7 @@ class RRDScheduledRobustMPC(ShipControllerBase):
         """The scheduled gain at the design state ``z`` and the lookup (``rmpc-offline``'s
         interpolation between the two ellipsoids about ``z``)."""
         if self.n_ellipsoids == 0:
-            return -self.K_lq.ravel(), {"index": None, "lam": None, "outside": True}
+            return -self.K_lqr.ravel(), {"index": None, "lam": None, "outside": True}
         a = np.einsum("i,kij,j->k", z, self.P, z)
         inside = np.flatnonzero(a <= 1.0 + _INSIDE_TOL)
         if inside.size == 0:
