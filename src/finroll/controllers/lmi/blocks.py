@@ -41,7 +41,7 @@ def cost_lmi(
     """The matrix of (36) (block rows ``n, n, n_w, n_q, m``) as a cvxpy expression.
 
     ``A, B, W, Qx_half, ru_half`` are the data in the coordinates of ``Q, Y`` (normalised in
-    :func:`~.theorem1.theorem1_constraints` and :func:`~.general.general_constraints`); the
+    :func:`~.theorem1.theorem1_constraints` and :class:`~.general.GeneralLMI`); the
     inequality is ``cost_lmi(...) >> 0``. With ``n = 3``, ``m = 1``, ``n_w = 4`` and a scalar
     ``ru_half`` it is the 14x14 matrix of the 1-DOF programs, built by the same operations.
     """

@@ -16,8 +16,8 @@ LQ gain of the same weights, status INFEASIBLE.
 
 Why offline: on the ship the program needs Clarabel's presolve (solver errors at some states
 without it, :data:`~finroll.controllers.lmi.general.SETTINGS`), which rules out the in-place
-data updates of the 1-DOF direct backend; through cvxpy a solve takes 0.1-0.3 s, too close
-to the 0.5 s sample on a loaded machine.
+data updates of the 1-DOF direct backend; through cvxpy each solve pays the canonicalisation
+and a solver set-up, and a failed one is retried with other settings.
 
 The remainder weight ``W`` is an option, as on the 1-DOF plant (``rmpc-lmi``'s ``W`` is the
 paper's design value, which the model does not back): the default ``w = 1e-4`` (``w I``, SI)
