@@ -213,3 +213,11 @@ def test_rrd_rmpc_offline_with_a_remainder_too_large_runs_on_its_lq_fallback(pro
     expected = np.clip(-c.K_lqr @ z, servo - step, servo + step)
     expected = np.clip(expected, -problem.limits.rudder_max, problem.limits.rudder_max)
     assert result.u[0] == pytest.approx(float(expected[0]), abs=1e-12)
+
+
+def test_the_ship_lmi_study_refuses_a_scenario_of_the_1dof_plant(capsys) -> None:
+    from finroll.studies.ship_lmi import main
+
+    assert main(["--scenario", "paper"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "son-nomoto" in err[0]
