@@ -190,7 +190,7 @@ def test_an_uncontrollable_mode_bounds_the_decrease_margin(problem) -> None:
 def test_rrd_rmpc_offline_conforms_and_its_ellipsoids_nest(problem) -> None:
     c = RRDScheduledRobustMPC(problem)
     check_ship_controller(c, problem, n_steps=10, seed=2)
-    assert c.n_ellipsoids == len(c.options.schedule)
+    assert c.n_ellipsoids == len(c.schedule) == 8
     for Qa, Qb in zip(c.ellipsoids[:-1], c.ellipsoids[1:], strict=True):
         assert np.min(np.linalg.eigvalsh(Qa - Qb)) >= -TOL * np.max(np.abs(Qa))
     for Q, F in zip(c.ellipsoids, c.F, strict=True):

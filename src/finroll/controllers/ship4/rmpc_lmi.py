@@ -67,7 +67,9 @@ def _check_W(name: str, value: Any) -> str | float:
     return validate.real(name, value, NON_NEGATIVE)
 
 
-def _check_schedule(name: str, value: Any) -> tuple[float, ...]:
+def _check_schedule(name: str, value: Any) -> tuple[float, ...] | None:
+    if value is None:
+        return None
     try:
         levels = tuple(float(v) for v in np.ravel(np.asarray(value, dtype=float)))
     except (TypeError, ValueError):
@@ -95,10 +97,10 @@ class RRDScheduledRobustMPCOptions(Options):
     )
     surge: bool = opt.flag(True, "Keep the surge deviation in the model (it carries f~).")
     box: bool = opt.flag(False, "Keep the ellipsoids inside the Lipschitz bound's box.")
-    schedule: tuple[float, ...] = opt.option(
-        DEFAULT_ROLL_SCHEDULE,
-        "Roll angles of the schedule, decreasing; default 8 from 10 deg to 0.25 deg.",
-        allowed="roll angles in (0, 1) rad, decreasing",
+    schedule: tuple[float, ...] | None = opt.option(
+        None,
+        "Roll angles of the schedule, decreasing; None: 8 from 10 deg to 0.25 deg.",
+        allowed="roll angles in (0, 1) rad, decreasing, or None",
         check=_check_schedule,
     )
     q_psi: float = opt.real(
@@ -121,6 +123,8 @@ class RRDScheduledRobustMPC(ShipControllerBase):
     Attributes
     ----------
     design : ShipLMIDesign
+    schedule : tuple of float
+        The roll angles solved at [rad].
     ellipsoids, P : ndarray (M, n, n)
         The nested ellipsoids and their inverses.
     F : ndarray (M, n)
@@ -152,7 +156,8 @@ class RRDScheduledRobustMPC(ShipControllerBase):
         d = design.data
         reg = 1e-9 * np.eye(d.n)  # the unweighted states (u, v, delta) stay detectable
         self.K_lqr, _ = dlqr(d.A, d.B, d.Qx + reg, d.Ru)
-        Qs, Fs, self.table = self._schedule(o.schedule)
+        self.schedule = DEFAULT_ROLL_SCHEDULE if o.schedule is None else o.schedule
+        Qs, Fs, self.table = self._schedule(self.schedule)
         self.ellipsoids = np.array(Qs).reshape(-1, d.n, d.n)
         self.P = np.array([np.linalg.inv(Q) for Q in Qs]).reshape(-1, d.n, d.n)
         self.P = 0.5 * (self.P + self.P.transpose(0, 2, 1))
