@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 
 import casadi as ca
@@ -74,11 +75,12 @@ def cache_key(source: str, compiler: str) -> str:
     return content_key(parts)[:32]
 
 
-def _source(fn: ca.Function) -> str:
-    """The C code CasADi generates for ``fn`` (no main, no mex)."""
+def _source(fn: ca.Function, companions: Sequence[ca.Function] = ()) -> str:
+    """The C code CasADi generates for ``fn`` and ``companions`` (no main, no mex)."""
     with tempfile.TemporaryDirectory(prefix="finroll-codegen-") as tmp:
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-        gen.add(fn)
+        for f in (fn, *companions):
+            gen.add(f)
         gen.generate(os.path.join(tmp, ""))
         return Path(tmp, f"{fn.name()}.c").read_text(encoding="utf-8")
 
@@ -107,7 +109,13 @@ def _build(source: str, library: Path, compiler: str) -> None:
                 os.unlink(path)
 
 
-def jit_compile(fn: ca.Function, *, purpose: str = "nmpc-rti") -> tuple[ca.Function, str | None]:
+def jit_compile(
+    fn: ca.Function,
+    *,
+    purpose: str = "nmpc-rti",
+    probe: list[np.ndarray] | None = None,
+    companions: Sequence[ca.Function] = (),
+) -> tuple[ca.Function, str | None]:
     """``fn`` compiled to machine code (from the cache when compiled before), if possible.
 
     Parameters
@@ -116,6 +124,14 @@ def jit_compile(fn: ca.Function, *, purpose: str = "nmpc-rti") -> tuple[ca.Funct
         An ``SXFunction`` (any function CasADi can generate C code for).
     purpose : str
         Who asks (named in the warning when compiling is not possible).
+    probe : list of ndarray, optional
+        The inputs the compiled function is checked at (default: ``linspace(0.1, 0.9)`` over
+        each input's nonzeros; give a point where ``fn`` is finite when that one is not, e.g.
+        a ship model at zero shaft speed).
+    companions : sequence of casadi.Function
+        Further functions compiled into the same library; one named ``jac_`` + ``fn``'s name
+        (inputs ``fn``'s inputs and outputs, outputs the Jacobian blocks) is the compiled
+        function's derivative for CasADi.
 
     Returns
     -------
@@ -126,21 +142,23 @@ def jit_compile(fn: ca.Function, *, purpose: str = "nmpc-rti") -> tuple[ca.Funct
 
     Notes
     -----
-    The compiled function is checked against ``fn`` at one point before it is used; a library
-    that does not reproduce it is not used (and is removed from the cache).
+    The compiled function is checked against ``fn`` at one point (``probe``) before it is used;
+    a library that does not reproduce it there, or where ``fn`` is not finite, is not used (and
+    is removed from the cache).
     """
     compiler = find_compiler()
     if compiler is None:
         names = ", ".join(JIT_COMPILERS)
         return _no_jit(fn, purpose, f"no C compiler on PATH (tried {names})")
     try:
-        source = _source(fn)
+        source = _source(fn, companions)
         folder = private_folder("casadi", cache_key(source, compiler))
         library = folder / f"{fn.name()}{_SUFFIX}"
         if not library.exists():
             _build(source, library, compiler)
         compiled = ca.external(fn.name(), str(library))
-        probe = [np.linspace(0.1, 0.9, fn.nnz_in(i)) for i in range(fn.n_in())]
+        if probe is None:
+            probe = [np.linspace(0.1, 0.9, fn.nnz_in(i)) for i in range(fn.n_in())]
         got = [np.asarray(r, dtype=float) for r in compiled.call(probe)]
     except (OSError, RuntimeError, subprocess.SubprocessError) as err:
         text = str(err).strip()

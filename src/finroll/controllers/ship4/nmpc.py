@@ -25,15 +25,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
-from finroll.controllers.mpc.nmpc import gauss_newton_hessian, ipopt_status
+from finroll.controllers.mpc.nmpc import ipopt_status
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
 from finroll.controllers.ship4.common import dlqr
+from finroll.controllers.ship4.nmpc_nlp import build_shooting_nlp
 from finroll.controllers.ship4.problem import ShipControlProblem, wrap_angle
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
@@ -62,6 +62,12 @@ class ShipNMPCOptions(Options):
     rate_limit: bool = opt.flag(True, "Keep the servo off its rate limit (constraint).")
     tol: float = opt.real(1e-8, "IPOPT's tolerance.", within=POSITIVE)
     max_iter: int = opt.integer(100, "IPOPT's iteration limit.", within=Interval(1))
+    jit: bool = opt.flag(
+        True,
+        "Compile the constraints and their Jacobian with a C compiler, once per problem "
+        "(cached in the user cache folder); without one, a warning and CasADi's virtual "
+        "machine (same numbers, slower).",
+    )
 
 
 class RRDNonlinearMPC(ShipControllerBase):
@@ -85,7 +91,17 @@ class RRDNonlinearMPC(ShipControllerBase):
         self._rows = [model.index(k) for k in _LATERAL]
         self._ipsi, self._idelta = model.index("psi"), model.index("delta")
         self._nx, self._N = model.nx, o.horizon
-        self._solver = self._build(problem, Q, P, float(R[0, 0]))
+        nlp = build_shooting_nlp(
+            problem,
+            horizon=o.horizon,
+            Q=Q,
+            P=P,
+            r=float(R[0, 0]),
+            rows=self._rows,
+            ipopt={"tol": o.tol, "max_iter": o.max_iter},
+            jit=o.jit,
+        )
+        self._solver, self.jit_compiler = nlp.solver, nlp.compiler
         N, nx = self._N, self._nx
         step = lim.rudder_step if o.rate_limit else np.inf
         self._lbx = np.concatenate([np.full((N + 1) * nx, -np.inf), np.full(N, -lim.rudder_max)])
@@ -93,44 +109,19 @@ class RRDNonlinearMPC(ShipControllerBase):
         big = 1e20
         self._lbg = np.concatenate([np.zeros((N + 1) * nx), np.full(N, -min(step, big))])
         self._ubg = -self._lbg
-        self._warm: np.ndarray | None = None
-
-    def _build(self, problem: ShipControlProblem, Q: np.ndarray, P: np.ndarray, r: float) -> Any:
-        N, nx = self._N, self._nx
-        F = problem.discrete
-        X, U = ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", 1, N)
-        x0, psi_ref = ca.SX.sym("x0", nx), ca.SX.sym("psi_ref")
-        n_op = float(self._u_op[1])
-        inputs = ca.vertcat(U, ca.DM.ones(1, N) * n_op, ca.DM.zeros(len(self._u_op) - 2, N))
-        X_next = F.map(N)(X[:, :N], inputs, ca.DM.zeros(3, N))
-        dyn = ca.vertcat(X[:, 0] - x0, ca.vec(X[:, 1:] - X_next))
-        rate = (U - X[self._idelta, :N]).T
-        ref = ca.DM(self._x_op[self._rows])
-        cost = r * ca.sumsqr(U)
-        for k in range(1, N + 1):
-            e = X[self._rows, k] - ref
-            e[2] = X[self._ipsi, k] - psi_ref
-            cost += ca.bilin(ca.DM(P if k == N else Q), e, e)
-        w, p = ca.vertcat(ca.vec(X), U.T), ca.vertcat(x0, psi_ref)
-        ipopt = {"print_level": 0, "sb": "yes", "tol": self.options.tol}
-        ipopt |= {"max_iter": self.options.max_iter, "warm_start_init_point": "yes"}
-        g = ca.vertcat(dyn, rate)
-        opts: dict[str, Any] = {  # casadi takes a mapping of option values
-            "expand": True,
-            "print_time": False,
-            "record_time": True,
-            "ipopt": ipopt,
-        }
-        # Gauss-Newton: the cost's Hessian only (the dynamics' curvature dropped, the rate
-        # rows are linear); the exact Hessian of the RK4 map cost 25x per iteration
-        opts["hess_lag"] = gauss_newton_hessian(w, p, cost, g, g.numel())
-        nlp = {"x": w, "p": p, "f": cost, "g": g}
-        return ca.nlpsol("rrd_nmpc", "ipopt", nlp, opts)
+        self._warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
         """Forget the previous solution."""
         super().reset(x0, t0)
         self._warm = None
+
+    def _shift(self, v: np.ndarray) -> np.ndarray:
+        """A vector of the layout of ``w`` (or of ``g``: the same) shifted by one sample, the
+        last node and the last command repeated."""
+        N, nx = self._N, self._nx
+        X, U = v[: (N + 1) * nx].reshape(N + 1, nx), v[(N + 1) * nx :]
+        return np.concatenate([X[1:].ravel(), X[-1], U[1:], U[-1:]])
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:
         N, nx = self._N, self._nx
@@ -138,8 +129,9 @@ class RRDNonlinearMPC(ShipControllerBase):
         psi_ref = float(x[self._ipsi]) - wrap_angle(float(x[self._ipsi]) - heading)
         if self._warm is None:
             w0 = np.concatenate([np.tile(x, N + 1), np.full(N, float(x[self._idelta]))])
+            lam_x0, lam_g0 = np.zeros(w0.size), np.zeros(self._lbg.size)
         else:
-            w0 = self._warm
+            w0, lam_x0, lam_g0 = self._warm
             w0[:nx] = x
         sol = self._solver(
             x0=w0,
@@ -148,6 +140,8 @@ class RRDNonlinearMPC(ShipControllerBase):
             ubx=self._ubx,
             lbg=self._lbg,
             ubg=self._ubg,
+            lam_x0=lam_x0,
+            lam_g0=lam_g0,
         )
         stats = self._solver.stats()
         w = np.asarray(sol["x"]).ravel()
@@ -159,14 +153,13 @@ class RRDNonlinearMPC(ShipControllerBase):
         if status.is_failure:
             if self._warm is None:
                 return self.hold(f"IPOPT: {stats['return_status']}")
-            u0 = float(self._warm[(N + 1) * nx])
+            w, lam_x, lam_g = self._warm
+            u0 = float(w[(N + 1) * nx])
             info["fallback"] = "plan"
-            w = self._warm
-        # the next start: this plan shifted by one sample, its last step repeated
-        X, U = w[: (N + 1) * nx].reshape(N + 1, nx), w[(N + 1) * nx :]
-        self._warm = np.concatenate(
-            [np.vstack([X[1:], X[-1:]]).ravel(), np.concatenate([U[1:], U[-1:]])]
-        )
+        else:
+            lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
+        # the next start: this plan and its multipliers shifted by one sample
+        self._warm = (self._shift(w), self._shift(lam_x), self._shift(lam_g))
         return StepResult(
             self.problem.command(u0, 0.0),  # type: ignore[arg-type]  # a command vector
             status if not info.get("fallback") else Status.FAILED,
