@@ -33,7 +33,7 @@ from finroll.controllers.mpc.nmpc import ipopt_status
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
 from finroll.controllers.ship4.common import dlqr
-from finroll.controllers.ship4.nmpc_nlp import build_shooting_nlp
+from finroll.controllers.ship4.nmpc_nlp import build_shooting_nlp, predicted_states
 from finroll.controllers.ship4.problem import ShipControlProblem, wrap_angle
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
@@ -89,8 +89,10 @@ class RRDNonlinearMPC(ShipControllerBase):
         R = np.array([[o.rho * o.r_rudder]])
         _, P = dlqr(A, B, Q, R)
         self._rows = [model.index(k) for k in _LATERAL]
-        self._ipsi, self._idelta = model.index("psi"), model.index("delta")
-        self._nx, self._N = model.nx, o.horizon
+        self._ipsi = model.index("psi")
+        self._kept = kept = predicted_states(problem)
+        self._idelta = kept.index(model.index("delta"))  # in the predicted states
+        self._ns, self._N = len(kept), o.horizon  # predicted states
         nlp = build_shooting_nlp(
             problem,
             horizon=o.horizon,
@@ -102,7 +104,7 @@ class RRDNonlinearMPC(ShipControllerBase):
             jit=o.jit,
         )
         self._solver, self.jit_compiler = nlp.solver, nlp.compiler
-        N, nx = self._N, self._nx
+        N, nx = self._N, self._ns
         step = lim.rudder_step if o.rate_limit else np.inf
         self._lbx = np.concatenate([np.full((N + 1) * nx, -np.inf), np.full(N, -lim.rudder_max)])
         self._ubx = -self._lbx
@@ -119,23 +121,24 @@ class RRDNonlinearMPC(ShipControllerBase):
     def _shift(self, v: np.ndarray) -> np.ndarray:
         """A vector of the layout of ``w`` (or of ``g``: the same) shifted by one sample, the
         last node and the last command repeated."""
-        N, nx = self._N, self._nx
+        N, nx = self._N, self._ns
         X, U = v[: (N + 1) * nx].reshape(N + 1, nx), v[(N + 1) * nx :]
         return np.concatenate([X[1:].ravel(), X[-1], U[1:], U[-1:]])
 
     def _step(self, x: np.ndarray, t: float) -> StepResult:
-        N, nx = self._N, self._nx
+        N, nx = self._N, self._ns
         heading = float(self._x_op[self._ipsi])
         psi_ref = float(x[self._ipsi]) - wrap_angle(float(x[self._ipsi]) - heading)
+        s = x[self._kept]
         if self._warm is None:
-            w0 = np.concatenate([np.tile(x, N + 1), np.full(N, float(x[self._idelta]))])
+            w0 = np.concatenate([np.tile(s, N + 1), np.full(N, float(s[self._idelta]))])
             lam_x0, lam_g0 = np.zeros(w0.size), np.zeros(self._lbg.size)
         else:
             w0, lam_x0, lam_g0 = self._warm
-            w0[:nx] = x
+            w0[:nx] = s
         sol = self._solver(
             x0=w0,
-            p=np.concatenate([x, [psi_ref]]),
+            p=np.concatenate([s, [psi_ref]]),
             lbx=self._lbx,
             ubx=self._ubx,
             lbg=self._lbg,
