@@ -8,7 +8,9 @@ on the paper's scenario. ``test_ship_to_roll_step_ratio`` steps a ship controlle
 the medians and their ratio in the benchmark's ``extra_info`` (``--benchmark-json FILE``):
 ``rrd-mpc`` and ``rrd-fins-mpc`` (4-DOF lateral model, 6 and 7 states, 20 steps, OSQP) against
 ``mpc-qp`` (1-DOF), and ``rrd-nmpc`` (the nonlinear 4-DOF model, CasADi + IPOPT) against
-``nmpc-ipopt``. Under ``--benchmark-disable`` each case runs a few steps and nothing is timed.
+``nmpc-ipopt``, with where each step goes (:func:`profile`: iterations, the solver's share,
+for ``rrd-nmpc`` the function evaluations' and the Jacobian's shares from IPOPT's timers).
+Under ``--benchmark-disable`` each case runs a few steps and nothing is timed.
 """
 
 from __future__ import annotations
@@ -64,16 +66,20 @@ def test_ship_controller_step(benchmark, name, narrowband):
 
 @pytest.mark.parametrize(("ship", "roll"), PAIRS)
 def test_ship_to_roll_step_ratio(benchmark, ship, roll, narrowband, paper, replay_factory, quick):
-    """Median step of the ship controller over the 1-DOF one's, interleaved in one run."""
+    """Median step of the ship controller over the 1-DOF one's, interleaved in one run; with
+    the profile of each: mean solver iterations, median solver time, and (NLPs) the shares of
+    the step in the function evaluations and in the constraint Jacobian."""
     a, b = ShipReplay(ship, narrowband), replay_factory(roll, paper)
     n = 5 if quick else 200
     times: dict[str, list[float]] = {ship: [], roll: []}
+    results: dict[str, list] = {ship: [], roll: []}
 
     def both() -> None:
         for name, replay in ((ship, a), (roll, b)):
             start = time.perf_counter()
-            replay()
+            res = replay()
             times[name].append(time.perf_counter() - start)
+            results[name].append(res)
 
     benchmark.pedantic(both, rounds=n, iterations=1, warmup_rounds=0 if quick else 5)
     med = {k: float(np.median(v)) for k, v in times.items()}
@@ -81,6 +87,29 @@ def test_ship_to_roll_step_ratio(benchmark, ship, roll, narrowband, paper, repla
         {f"{ship}_median_s": med[ship], f"{roll}_median_s": med[roll]}
         | {"ratio": med[ship] / med[roll]}
     )
+    for name in (ship, roll):
+        benchmark.extra_info.update(profile(name, times[name], results[name]))
     ratio = med[ship] / med[roll]
     print(f"\n{ship} {med[ship] * 1e3:.3f} ms, {roll} {med[roll] * 1e3:.3f} ms: x{ratio:.2f}")
+    print({k: v for k, v in benchmark.extra_info.items() if k.startswith(ship)})
     assert all(np.isfinite(list(med.values())))
+
+
+def profile(name: str, wall: list[float], results: list) -> dict[str, float]:
+    """Where a controller's step goes: ``NAME_iterations`` (mean), ``NAME_solver_median_s``
+    (the solver's own time), and where the step reports them (``rrd-nmpc``: IPOPT's timers),
+    ``NAME_functions_share`` and ``NAME_jacobian_share`` (of the summed step wall time); the
+    rest of the solver's time is IPOPT itself, the rest of the step Python and CasADi's call."""
+    out: dict[str, float] = {}
+    iterations = [r.iterations for r in results if r.iterations is not None]
+    solver = [r.solver_time for r in results if r.solver_time is not None]
+    if iterations:
+        out[f"{name}_iterations"] = float(np.mean(iterations))
+    if solver:
+        out[f"{name}_solver_median_s"] = float(np.median(solver))
+        out[f"{name}_solver_share"] = float(np.sum(solver) / np.sum(wall))
+    if results and all("function_time" in r.info for r in results):
+        total = float(np.sum(wall))
+        out[f"{name}_functions_share"] = sum(r.info["function_time"] for r in results) / total
+        out[f"{name}_jacobian_share"] = sum(r.info["jacobian_time"] for r in results) / total
+    return out

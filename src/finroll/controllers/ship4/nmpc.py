@@ -40,6 +40,8 @@ from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 __all__ = ["RRDNonlinearMPC", "ShipNMPCOptions"]
 
 _LATERAL = ("v", "r", "psi", "p", "phi", "delta")
+#: The NLP's functions IPOPT evaluates (CasADi's timers ``t_wall_nlp_*``).
+_FUNCTIONS = ("f", "g", "grad_f", "jac_g", "hess_l")
 
 
 @options_class
@@ -88,6 +90,7 @@ class RRDNonlinearMPC(ShipControllerBase):
         Q = np.diag([0.0, o.q_r, o.q_psi, o.q_p, o.q_phi, 0.0])
         R = np.array([[o.rho * o.r_rudder]])
         _, P = dlqr(A, B, Q, R)
+        self.terminal_weight = P
         self._rows = [model.index(k) for k in _LATERAL]
         self._ipsi = model.index("psi")
         self._kept = kept = predicted_states(problem)
@@ -152,7 +155,13 @@ class RRDNonlinearMPC(ShipControllerBase):
         violation = float(max(np.max(self._lbg - g), np.max(g - self._ubg), 0.0))
         u0 = float(w[(N + 1) * nx])
         status = ipopt_status(stats["return_status"], violation, u0)
-        info: dict[str, Any] = {"ipopt_status": stats["return_status"], "violation": violation}
+        info: dict[str, Any] = {
+            "ipopt_status": stats["return_status"],
+            "violation": violation,
+            # of IPOPT's t_wall_total [s]: the evaluations, and the Jacobian's share of them
+            "function_time": sum(stats[f"t_wall_nlp_{k}"] for k in _FUNCTIONS),
+            "jacobian_time": float(stats["t_wall_nlp_jac_g"]),
+        }
         if status.is_failure:
             if self._warm is None:
                 return self.hold(f"IPOPT: {stats['return_status']}")
