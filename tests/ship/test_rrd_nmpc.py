@@ -10,11 +10,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from finroll.controllers.registry import make_controller
+from finroll.controllers.registry import make_controller, names_for
 from finroll.controllers.ship4.nmpc_nlp import build_shooting_nlp, predicted_states
 from finroll.controllers.ship4.problem import wrap_angle
 from finroll.scenario import load_scenario
 from finroll.simulation.harness import simulate
+from finroll.studies.bench import run_bench
 
 LATERAL = ("v", "r", "psi", "p", "phi", "delta")
 
@@ -122,3 +123,15 @@ def test_the_compiled_constraints_are_casadis(loop) -> None:
     J_plain = np.asarray(ca.densify(plain.jacobian()(w, p, plain(w, p))[0]))
     assert np.abs(J_compiled).max() > 1.0  # the identity blocks at least
     np.testing.assert_allclose(J_compiled, J_plain, rtol=1e-12, atol=1e-14)
+
+
+def test_finroll_bench_times_the_ship_controllers_on_their_full_states() -> None:
+    """``finroll bench --scenario sn-narrowband``: the ship's controllers by default, each
+    replayed on the full measured states of its own closed loop."""
+    sc = load_scenario("sn-narrowband").replace(duration=5.0, transient=0.0)
+    out = run_bench(["rrd-mpc", "rrd-nmpc"], sc, steps=3)
+    assert set(out) == {"rrd-mpc", "rrd-nmpc"}
+    assert all(r.wall.size == 3 and np.all(np.isfinite(r.wall)) for r in out.values())
+    assert np.all(out["rrd-nmpc"].solver > 0.0)  # IPOPT's own time, reported per step
+    defaults = run_bench(None, sc, steps=1)  # every registered ship controller, no 1-DOF one
+    assert set(defaults) == set(names_for("ship4"))

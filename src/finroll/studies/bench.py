@@ -23,7 +23,7 @@ import numpy as np
 from finroll import validate
 from finroll.controllers.base import Controller, ControllerBase, ControlProblem, StepResult
 from finroll.controllers.lmi.naive import NaiveRobustMPC
-from finroll.controllers.registry import REGISTRY, make_controller
+from finroll.controllers.registry import make_controller, names_for
 from finroll.errors import FinrollError
 from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.harness import simulate
@@ -143,7 +143,8 @@ def _states(controller: Controller, scenario: Scenario) -> tuple[np.ndarray, np.
     result = simulate(controller, scenario)
     if result.n_steps == 0:
         raise FinrollError(f"no states to time {controller.name!r} on: {result.error}")
-    return result.x_measured, result.t[:-1]
+    full = getattr(result, "states_measured", None)  # a ship's: all its states
+    return (result.x_measured if full is None else full), result.t[:-1]
 
 
 def run_bench(
@@ -159,7 +160,7 @@ def run_bench(
     Parameters
     ----------
     controllers : sequence of str, optional
-        Registry names (all registered ones by default).
+        Registry names (by default all registered ones of the scenario's plant family).
     scenario : Scenario or str
         Where the states come from.
     extra : dict, optional
@@ -179,7 +180,8 @@ def run_bench(
     sc = load_scenario(scenario)
     problem = sc.control_problem()
     factories: dict[str, Factory] = {
-        name: functools.partial(make_controller, name) for name in (controllers or REGISTRY)
+        name: functools.partial(make_controller, name)
+        for name in (controllers or names_for(getattr(problem, "plant", "roll")))
     }
     factories.update(extra or {})
     built: dict[str, Controller] = {}

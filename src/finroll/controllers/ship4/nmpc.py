@@ -1,9 +1,10 @@
 """``rrd-nmpc``: nonlinear MPC of heading and roll with the rudder on the 4-DOF model.
 
 Multiple shooting on the ship's one CasADi model (the RK4 map
-:attr:`~finroll.controllers.ship4.problem.ShipControlProblem.discrete`, all states: surge,
-sway, roll, yaw, position, heading, the rudder servo, the shaft and the fins), solved by
-IPOPT with the previous solution shifted as the start. Over ``N`` samples
+:attr:`~finroll.controllers.ship4.problem.ShipControlProblem.discrete`, every state but the
+position, on which nothing depends: surge, sway, roll, yaw, heading, the rudder servo, the
+shaft and the fins), solved by IPOPT from the previous solution and its multipliers shifted
+(:mod:`.nmpc_nlp` builds the NLP). Over ``N`` samples
 
     min  sum_{k=1}^{N-1} l(x_k) + e_N' P e_N + rho r_rudder sum_{k=0}^{N-1} delta_c,k^2
     l(x) = q_r r^2 + q_psi (psi - psi_ref)^2 + q_p p^2 + q_phi phi^2
@@ -19,6 +20,14 @@ no wave is predicted (``d = 0``), as in ``rrd-mpc``. What the nonlinear model ad
 rudder's inflow and the roll restoring away from straight running. IPOPT failing
 (infeasible, iteration limit with a violated constraint) falls back to the first move of the
 shifted previous plan, clipped (``info["fallback"] = "plan"``), else the rudder held.
+
+Speed (issue 23): the constraints and their Jacobian are compiled C (``jit``), IPOPT starts
+from the shifted primal and dual solution with the warm-start and lean options of
+``nmpc-ipopt``, and the position is not predicted; the NLP is the same (the commands equal the
+previous formulation's within IPOPT's tolerance: ``tests/ship/test_rrd_nmpc.py``).
+``pytest benchmarks/test_ship_step_time.py -k ratio`` gives the step and where it goes
+(docs/son-nomoto.md, "Per-step time"). ``info`` has IPOPT's ``function_time`` and
+``jacobian_time`` [s] of the step.
 """
 
 from __future__ import annotations

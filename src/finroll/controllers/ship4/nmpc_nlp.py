@@ -1,22 +1,23 @@
 """The NLP of ``rrd-nmpc``: multiple shooting on the 4-DOF RK4 map, its constraints compiled.
 
-Variables ``w = [x_0 .. x_N, delta_c,0 .. delta_c,N-1]`` (``(N + 1) nx + N``), parameters
-``p = [x(k), psi_ref]``; constraint rows ``g = [x_0 - x(k), x_1 - F(x_0, delta_c,0), ..,
-x_N - F(x_{N-1}, delta_c,N-1), delta_c,k - delta_k (k < N)]``, the first ``(N + 1) nx`` equal
+Variables ``w = [s_0 .. s_N, delta_c,0 .. delta_c,N-1]`` (``(N + 1) ns + N``, ``s`` the
+``ns`` predicted states: all but the position), parameters ``p = [s(k), psi_ref]``; constraint
+rows ``g = [s_0 - s(k), s_1 - F(s_0, delta_c,0), ..,
+s_N - F(s_{N-1}, delta_c,N-1), delta_c,k - delta_k (k < N)]``, the first ``(N + 1) ns`` equal
 to zero, the last ``N`` within the servo's step ``T_R delta'_max``; the rudder magnitude limit
 is a bound on ``w``. The cost is in :mod:`.nmpc`'s docstring.
 
-Where the time of a step went (``sn-narrowband``, 2-core machine, before issue 23's second
-part): 82 % in the Jacobian of the constraints, the RK4 map (4 substeps, 16 evaluations of the
-4-DOF model) differentiated at the 20 nodes by CasADi's virtual machine (1.2 million
-instructions a call, 6.6 ms), 7 % in the constraints themselves, the rest IPOPT. So the
-constraints and their Jacobian are generated as C (one shooting node's RK4 map and its
-Jacobian, looped over the nodes: 5 and 59 thousand instructions) and compiled once per problem
-(:func:`finroll.controllers.mpc.jit.jit_compile`, cached in the user cache folder); IPOPT
-calls them through CasADi (``g`` and ``jac_g``, the library's ``jac_`` function being ``g``'s
-derivative). The compiled code rounds as the virtual machine does (no floating-point
-contraction), so the numbers do not depend on whether it was compiled. The cost and its
-Hessian stay in the virtual machine (a few hundred instructions).
+Where the time of a step goes: before issue 23 most of it was the Jacobian of the
+constraints, the RK4 map (4 substeps, 16 evaluations of the 4-DOF model) differentiated at the
+``N`` nodes in CasADi's virtual machine, then the constraints themselves. So both are generated
+as C (one shooting node's map and its Jacobian, looped over the nodes) and compiled once per
+problem (:func:`finroll.controllers.mpc.jit.jit_compile`, cached in the user cache folder);
+IPOPT calls them through CasADi (the library's ``jac_`` function is ``g``'s derivative). The
+compiled code rounds as the virtual machine does (no floating-point contraction). The cost and
+its Hessian stay in the virtual machine (a few hundred instructions). The position ``x, y`` is
+not predicted (:func:`predicted_states`). ``pytest benchmarks/test_ship_step_time.py -k ratio``
+reports the shares of the step now (``extra_info``: the function evaluations, the Jacobian,
+the rest of IPOPT, Python).
 
 The Lagrangian Hessian is the Gauss-Newton one (:func:`~finroll.controllers.mpc.nmpc.
 gauss_newton_hessian`: the cost's, constant; the dynamics' curvature dropped, the rate rows are
@@ -125,8 +126,8 @@ def predicted_states(problem: ShipControlProblem) -> list[int]:
 def _stage(problem: ShipControlProblem) -> tuple[ca.Function, ca.Function]:
     """One shooting node on the predicted states ``s``: ``(s, delta_c) -> s+`` (shaft at the
     operating point, fins at zero, no wave) and ``(s, delta_c) -> (s+, d s+ / d[s, delta_c])``,
-    the Jacobian by reverse mode (one adjoint sweep per predicted state: 8 % fewer
-    instructions than CasADi's choice on the 11-state map)."""
+    the Jacobian by reverse mode (one adjoint sweep per predicted state: fewer instructions
+    than CasADi's default choice here)."""
     model, kept = problem.model, predicted_states(problem)
     u_op = problem.operating_point[1]
     x, delta_c = ca.SX.sym("x", model.nx), ca.SX.sym("delta_c")
