@@ -7,9 +7,10 @@ on the paper's scenario. ``test_ship_to_roll_step_ratio`` steps a ship controlle
 1-DOF counterpart alternately at every sample (so both share the machine's load) and records
 the medians and their ratio in the benchmark's ``extra_info`` (``--benchmark-json FILE``):
 ``rrd-mpc`` and ``rrd-fins-mpc`` (4-DOF lateral model, 6 and 7 states, 20 steps, OSQP) against
-``mpc-qp`` (1-DOF), and ``rrd-nmpc`` (the nonlinear 4-DOF model, CasADi + IPOPT) against
-``nmpc-ipopt``, with where each step goes (:func:`profile`: iterations, the solver's share,
-for ``rrd-nmpc`` the function evaluations' and the Jacobian's shares from IPOPT's timers).
+``mpc-qp`` (1-DOF), ``rrd-nmpc`` (the nonlinear 4-DOF model, CasADi + IPOPT) against
+``nmpc-ipopt`` and ``rrd-nmpc-rti`` (one SQP step a sample) against ``nmpc-rti``, with where
+each step goes (:func:`profile`: iterations, the solver's share, for the ship's NMPCs the
+function evaluations' and the Jacobian's shares from CasADi's timers).
 Under ``--benchmark-disable`` each case runs a few steps and nothing is timed.
 """
 
@@ -27,6 +28,7 @@ from finroll.simulation.harness import simulate
 SHIP = sorted(names_for("ship4"))
 PAIRS = [("rrd-mpc", "mpc-qp"), ("rrd-fins-mpc", "mpc-qp")]
 PAIRS += [("rrd-nmpc", "nmpc-ipopt")] if "rrd-nmpc" in SHIP else []
+PAIRS += [("rrd-nmpc-rti", "nmpc-rti")] if "rrd-nmpc-rti" in SHIP else []
 
 
 class ShipReplay:

@@ -135,3 +135,24 @@ def test_finroll_bench_times_the_ship_controllers_on_their_full_states() -> None
     assert np.all(out["rrd-nmpc"].solver > 0.0)  # IPOPT's own time, reported per step
     defaults = run_bench(None, sc, steps=1)  # every registered ship controller, no 1-DOF one
     assert set(defaults) == set(names_for("ship4"))
+
+
+def test_the_real_time_iteration_follows_the_converged_nmpc() -> None:
+    """rrd-nmpc-rti on its own closed loop (60 s, narrowband sea) against rrd-nmpc converged
+    (IPOPT at 1e-10, warm-started along the same states). Its first step is IPOPT's, so the
+    same command within the two tolerances; every later one is one SQP step from a start a
+    sample old, whose error is second order in the problem's change over the sample: here
+    below 2 % of the RMS rudder command (measured: 0.8 % at most, 0.025 % median)."""
+    resolved = load_scenario("sn-narrowband").replace(duration=60.0, transient=0.0).resolve()
+    run = simulate(make_controller("rrd-nmpc-rti", resolved.problem), resolved)
+    assert run.n_steps == 120 and np.all(run.status == "ok")
+    assert [i["method"] for i in run.info[:2]] == ["ipopt", "sqp-step"]
+    converged = make_controller("rrd-nmpc", resolved.problem, tol=1e-10)
+    converged.reset(run.states_measured[0])
+    want = np.array([converged.step(x, 0.0).u[0] for x in run.states_measured])
+    gaps = np.abs(run.u[:, 0] - want)
+    rms = float(np.sqrt(np.mean(want**2)))
+    assert rms > np.radians(1.0)
+    assert gaps[0] <= 1e-6  # both IPOPT (bound as above, 1.6e-6 rad)
+    assert gaps.max() <= 0.02 * rms
+    assert gaps.max() > 1e-8  # one step is not the converged solution

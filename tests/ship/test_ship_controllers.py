@@ -28,7 +28,7 @@ def problems() -> dict[str, ShipControlProblem]:
 
 def test_the_families_are_registered_apart() -> None:
     formulations = {"heading-pid", "heading-lq", "rrd-lq", "fins-lq", "rrd-mpc", "rrd-fins-mpc"}
-    formulations |= {"rrd-nmpc"}
+    formulations |= {"rrd-nmpc", "rrd-nmpc-rti"}
     assert set(SHIP) == formulations
     assert not set(SHIP) & set(names_for("roll"))
     for name in REGISTRY:  # the spec's family is the class's

@@ -126,4 +126,10 @@ SHIP_CONTROLLERS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
         "nonlinear MPC of heading and roll with the rudder on the 4-DOF model (IPOPT)",
         ("casadi",),
     ),
+    (
+        "rrd-nmpc-rti",
+        f"{_SHIP4}.nmpc_rti:RRDRealTimeIterationMPC",
+        "rrd-nmpc by real-time iteration: one SQP step per sample (CasADi sqpmethod, qrqp)",
+        ("casadi",),
+    ),
 )

@@ -50,7 +50,7 @@ __all__ = ["RRDNonlinearMPC", "ShipNMPCOptions"]
 
 _LATERAL = ("v", "r", "psi", "p", "phi", "delta")
 #: The NLP's functions IPOPT evaluates (CasADi's timers ``t_wall_nlp_*``).
-_FUNCTIONS = ("f", "g", "grad_f", "jac_g", "hess_l")
+_FUNCTIONS = ("f", "g", "grad_f", "jac_g", "jac_fg", "hess_l")
 
 
 @options_class
@@ -87,6 +87,8 @@ class RRDNonlinearMPC(ShipControllerBase):
     name = "rrd-nmpc"
     actuators = "rudder"
     Options = ShipNMPCOptions
+    #: Whether the solver of a warm step is one SQP step (``rrd-nmpc-rti``).
+    real_time_iteration = False
 
     def __init__(self, problem: ShipControlProblem, **options: Any) -> None:
         self.options = o = self.Options.parse(self.name, options)
@@ -114,8 +116,9 @@ class RRDNonlinearMPC(ShipControllerBase):
             rows=self._rows,
             ipopt={"tol": o.tol, "max_iter": o.max_iter},
             jit=o.jit,
+            rti=self.real_time_iteration,
         )
-        self._solver, self.jit_compiler = nlp.solver, nlp.compiler
+        self._solver, self.jit_compiler, self._rti = nlp.solver, nlp.compiler, nlp.rti
         N, nx = self._N, self._ns
         step = lim.rudder_step if o.rate_limit else np.inf
         self._lbx = np.concatenate([np.full((N + 1) * nx, -np.inf), np.full(N, -lim.rudder_max)])
@@ -129,6 +132,14 @@ class RRDNonlinearMPC(ShipControllerBase):
         """Forget the previous solution."""
         super().reset(x0, t0)
         self._warm = None
+
+    def _solver_now(self) -> Any:
+        """The NLP solver of this step (IPOPT; :mod:`.nmpc_rti` chooses)."""
+        return self._solver
+
+    def _status(self, solver: Any, return_status: str, violation: float, u0: float) -> Status:
+        """The step's status from the solver's return status (:func:`ipopt_status`)."""
+        return ipopt_status(return_status, violation, u0)
 
     def _shift(self, v: np.ndarray) -> np.ndarray:
         """A vector of the layout of ``w`` (or of ``g``: the same) shifted by one sample, the
@@ -148,7 +159,8 @@ class RRDNonlinearMPC(ShipControllerBase):
         else:
             w0, lam_x0, lam_g0 = self._warm
             w0[:nx] = s
-        sol = self._solver(
+        solver = self._solver_now()
+        sol = solver(
             x0=w0,
             p=np.concatenate([s, [psi_ref]]),
             lbx=self._lbx,
@@ -158,18 +170,21 @@ class RRDNonlinearMPC(ShipControllerBase):
             lam_x0=lam_x0,
             lam_g0=lam_g0,
         )
-        stats = self._solver.stats()
+        stats = solver.stats()
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
         violation = float(max(np.max(self._lbg - g), np.max(g - self._ubg), 0.0))
         u0 = float(w[(N + 1) * nx])
-        status = ipopt_status(stats["return_status"], violation, u0)
+        status = self._status(solver, stats["return_status"], violation, u0)
         info: dict[str, Any] = {
             "ipopt_status": stats["return_status"],
             "violation": violation,
             # of IPOPT's t_wall_total [s]: the evaluations, and the Jacobian's share of them
-            "function_time": sum(stats[f"t_wall_nlp_{k}"] for k in _FUNCTIONS),
-            "jacobian_time": float(stats["t_wall_nlp_jac_g"]),
+            "function_time": sum(stats.get(f"t_wall_nlp_{k}", 0.0) for k in _FUNCTIONS),
+            "jacobian_time": float(
+                stats.get("t_wall_nlp_jac_g", stats.get("t_wall_nlp_jac_fg", 0))
+            ),
+            "method": "sqp-step" if solver is self._rti else "ipopt",
         }
         if status.is_failure:
             if self._warm is None:

@@ -57,11 +57,16 @@ class ShootingNLP:
         ``(w, p) -> g`` (compiled or not).
     compiler : str or None
         The C compiler of :attr:`constraints`; None when the virtual machine evaluates it.
+    rti : casadi.Function or None
+        With ``rti``: one SQP step of the same NLP (CasADi's ``sqpmethod``, ``max_iter = 1``,
+        full step, the Gauss-Newton Hessian, the QP solved by ``qrqp``: an active-set method
+        on the sparse QP), the real-time iteration of ``rrd-nmpc-rti``.
     """
 
     solver: ca.Function
     constraints: ca.Function
     compiler: str | None
+    rti: ca.Function | None = None
 
 
 #: Solvers kept per process (a sweep builds a controller per run on the same ship).
@@ -79,6 +84,7 @@ def build_shooting_nlp(
     rows: list[int],
     ipopt: dict[str, Any],
     jit: bool,
+    rti: bool = False,
 ) -> ShootingNLP:
     """The NLP solver of ``rrd-nmpc`` (module docstring), built once per process and problem.
 
@@ -98,18 +104,20 @@ def build_shooting_nlp(
     jit : bool
         Compile the constraints and their Jacobian (a warning and the virtual machine when
         there is no C compiler).
+    rti : bool
+        Build the one-SQP-step solver too (:attr:`ShootingNLP.rti`).
     """
     key = content_key(
         [
             repr(problem.params),
-            repr((problem.Ts, problem.rpm, problem.heading, horizon, r, rows, jit)),
+            repr((problem.Ts, problem.rpm, problem.heading, horizon, r, rows, jit, rti)),
             repr(sorted(ipopt.items())),
             np.asarray(Q, dtype=float).tobytes(),
             np.asarray(P, dtype=float).tobytes(),
         ]
     )
     if key not in _NLPS:
-        _NLPS[key] = _make(problem, horizon, Q, P, r, rows, ipopt, jit)
+        _NLPS[key] = _make(problem, horizon, Q, P, r, rows, ipopt, jit, rti)
         while len(_NLPS) > _NLPS_KEPT:
             _NLPS.pop(next(iter(_NLPS)))
     return _NLPS[key]
@@ -194,6 +202,7 @@ def _make(
     rows: list[int],
     ipopt: dict[str, Any],
     jit: bool,
+    rti: bool,
 ) -> ShootingNLP:
     kept = predicted_states(problem)
     nx, i_psi = len(kept), kept.index(problem.model.index("psi"))
@@ -230,4 +239,30 @@ def _make(
         "ipopt": options,
     }
     nlp = {"x": wm, "p": pm, "f": f(wm, pm), "g": g(wm, pm)}
-    return ShootingNLP(ca.nlpsol("rrd_nmpc", "ipopt", nlp, opts), g, compiler)
+    solver = ca.nlpsol("rrd_nmpc", "ipopt", nlp, opts)
+    if not rti:
+        return ShootingNLP(solver, g, compiler)
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", (N + 1) * nx + N)
+    full = ca.Function(  # sqpmethod takes the whole (symmetric) Hessian
+        "nlp_hess_l",
+        [w, p, lam_f, lam_g],
+        [ca.hessian(lam_f * cost, w)[0]],
+        ["x", "p", "lam_f", "lam_g"],
+        ["hess_gamma_x_x"],
+    )
+    quiet = {"print_iter": False, "print_header": False, "print_info": False}
+    sqp: dict[str, Any] = {  # casadi takes a mapping of option values
+        "print_time": False,
+        "record_time": True,
+        "calc_lam_p": False,
+        "hess_lag": full,
+        "max_iter": 1,
+        "max_iter_ls": 0,  # the full step
+        "qpsol": "qrqp",
+        "qpsol_options": quiet | {"error_on_fail": False},
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "error_on_fail": False,
+    }
+    return ShootingNLP(solver, g, compiler, ca.nlpsol("rrd_nmpc_rti", "sqpmethod", nlp, sqp))
