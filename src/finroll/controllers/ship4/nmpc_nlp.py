@@ -19,9 +19,10 @@ not predicted (:func:`predicted_states`). ``pytest benchmarks/test_ship_step_tim
 reports the shares of the step now (``extra_info``: the function evaluations, the Jacobian,
 the rest of IPOPT, Python).
 
-The Lagrangian Hessian is the Gauss-Newton one (:func:`~finroll.controllers.mpc.nmpc.
-gauss_newton_hessian`: the cost's, constant; the dynamics' curvature dropped, the rate rows are
-linear). It shapes IPOPT's steps, not the solution.
+The Lagrangian Hessian is the Gauss-Newton one
+(:func:`~finroll.controllers.mpc.nmpc.gauss_newton_hessian`: the cost's, constant; the
+dynamics' curvature dropped, the rate rows are linear). It shapes IPOPT's steps, not the
+solution.
 """
 
 from __future__ import annotations
