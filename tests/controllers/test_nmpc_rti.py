@@ -377,7 +377,7 @@ def test_jit_refuses_a_cache_folder_others_can_write(
     monkeypatch.setenv("FINROLL_CACHE_DIR", str(tmp_path))
     x = ca.SX.sym("x")
     stage = ca.Function("probe_fn", [x], [x + 1.0])
-    monkeypatch.setattr(jit_module, "_source", lambda fn: "int x;")
+    monkeypatch.setattr(jit_module, "_source", lambda fn, companions=(): "int x;")
     key_folder = tmp_path / "casadi"
     key_folder.mkdir()
     assert _COMPILER is not None
