@@ -14,11 +14,10 @@ shaft and the fins), solved by IPOPT from the previous solution and its multipli
 with the weights of ``rrd-mpc`` (on the states themselves: ``rrd-mpc`` with ``lowpass`` and
 ``highpass`` off; the band filters are not in this cost), ``e_N`` the terminal lateral
 deviation ``[v, r, psi, p, phi, delta]`` and ``P`` the Riccati solution of the same weights
-on the lateral model. The shaft is held at the operating point and the fins, if any, at zero;
-no wave is predicted (``d = 0``), as in ``rrd-mpc`` without ``wave_estimate``. What the
-nonlinear model adds over ``rrd-mpc``: the surge speed and the shaft that the linear model
-holds constant, the rudder's inflow and the roll restoring away from straight running. IPOPT
-failing
+on the lateral model. The shaft is held at the operating point and the fins, if any, at zero; no
+wave is predicted (``d = 0``), as in ``rrd-mpc`` without ``wave_estimate``. What the nonlinear
+model adds over ``rrd-mpc``: the surge speed and the shaft that the linear model holds constant,
+the rudder's inflow and the roll restoring away from straight running. IPOPT failing
 (infeasible, iteration limit with a violated constraint) falls back to the first move of the
 shifted previous plan, clipped (``info["fallback"] = "plan"``), else the rudder held.
 
