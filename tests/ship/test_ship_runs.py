@@ -33,6 +33,10 @@ def test_a_ship_comparison_runs_against_the_heading_autopilot(comparison) -> Non
     assert kinds == {"heading-pid": "none", "rrd-lq": "rudder", "fins-lq": "fins"}
     assert comparison.reference.inputs == ("rudder", "shaft", "fin")
     assert comparison.runs["rrd-lq"].metrics["roll_reduction_pct"] > 0.0
+    # every output lists the reference under its own name (it said "passive" before)
+    assert list(comparison.all_runs()) == ["heading-pid", "rrd-lq", "fins-lq"]
+    assert [row["controller"] for row in comparison.rows()] == list(comparison.all_runs())
+    assert list(comparison.provenance()["controllers"]) == list(comparison.all_runs())
 
 
 def test_the_ship_indices_are_the_record_recomputed(comparison) -> None:

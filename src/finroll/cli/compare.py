@@ -130,7 +130,8 @@ def _write_roll_plot(comparison: Any, name: str, path: str) -> None:
     from finroll.io import atomic_write_bytes
     from finroll.report.figures import plot_series
 
-    fig = plot_series({"passive": comparison.reference, name: comparison.runs[name].result}, "roll")
+    series = {comparison.reference_name: comparison.reference, name: comparison.runs[name].result}
+    fig = plot_series(series, "roll")
     buf = io.BytesIO()
     fig.savefig(buf, format=plot_format(path), dpi=110)
     atomic_write_bytes(Path(path), buf.getvalue())

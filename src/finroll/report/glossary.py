@@ -42,6 +42,9 @@ GLOSSARY: dict[str, str] = {
     "state or input, finroll's default weights.",
     "passive": "the fins held at zero: the reference every roll reduction is measured "
     "against, run first on the same waves.",
+    "heading-pid": "the container ship's heading autopilot alone (the rudder keeps the "
+    "course, fins held at zero): the reference every roll reduction on that ship is "
+    "measured against, run first on the same waves.",
 }
 
 

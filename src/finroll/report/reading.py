@@ -53,7 +53,7 @@ def _best(comparison: Comparison) -> tuple[str, float] | None:
     ok = [
         (n, r.metrics.get("roll_reduction_pct", math.nan))
         for n, r in comparison.runs.items()
-        if r.outcome == "ok" and n != "passive"
+        if r.outcome == "ok" and n != comparison.reference_name
     ]
     ok = [(n, v) for n, v in ok if math.isfinite(v)]
     return max(ok, key=lambda item: item[1]) if ok else None

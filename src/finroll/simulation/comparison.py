@@ -44,6 +44,7 @@ __all__ = [
     "run_comparison",
 ]
 
+#: The reference of the 1-DOF plant (a scenario's own is ``ResolvedScenario.reference``).
 REFERENCE = "passive"
 
 
@@ -82,21 +83,25 @@ class Comparison:
         return all(r.outcome == OK for r in self.runs.values())
 
     def all_runs(self) -> dict[str, ControllerRun]:
-        """Every run by label, the passive reference first: what every output lists.
+        """Every run by label, the reference first: what every output lists.
 
-        The reference is the requested ``passive`` when there is one, else its own run
+        The reference (:attr:`reference_name`: ``passive``, ``heading-pid`` on the container
+        ship) is the requested run of that name when there is one, else its own run
         (metrics against itself: roll reduction 0). The Summary table, ``metrics.csv``,
         :meth:`to_dataframe`, the notebook view, :meth:`to_xarray` and the time series
         all list these runs, so they agree on what a run is.
         """
-        ref = self.runs.get(REFERENCE) or self.reference_run
-        return {REFERENCE: ref, **{n: r for n, r in self.runs.items() if n != REFERENCE}}
+        name = self.reference_name
+        ref = self.runs.get(name) or self.reference_run
+        return {name: ref, **{n: r for n, r in self.runs.items() if n != name}}
 
     @property
     def reference_run(self) -> ControllerRun:
-        """The passive reference as a run: its metrics against itself (made once)."""
+        """The reference as a run, labelled :attr:`reference_name`: its metrics against
+        itself (made once)."""
         if self._reference_run is None:
-            self._reference_run = evaluated_run(REFERENCE, self.reference, self.reference)
+            name = self.reference_name
+            self._reference_run = evaluated_run(name, self.reference, self.reference)
         return self._reference_run
 
     def provenance(self) -> dict[str, Any]:
@@ -257,7 +262,7 @@ def run_against_reference(
         How failures are kept (see :func:`_run_one`): True for a comparison (a user's bad
         option is raised), False for a sweep (every ``Exception`` of a run is its error).
     progress : callable, optional
-        ``progress(label, done_steps, total_steps)``; the reference is labelled ``"passive"``.
+        ``progress(label, done_steps, total_steps)``; the reference is labelled by its name.
     on_start : callable, optional
         ``on_start(None)`` before the reference, ``on_start(i)`` before request ``i``.
     on_done : callable, optional
@@ -284,7 +289,7 @@ def run_against_reference(
     reference = simulate(passive, resolved, progress=tracker(ref), memory_limit_gb=memory_limit_gb)
     comparison = Comparison(resolved, {}, reference)
     passive_options = run_options_of(passive, reference)
-    comparison._reference_run = evaluated_run(REFERENCE, reference, reference, passive_options)
+    comparison._reference_run = evaluated_run(ref, reference, reference, passive_options)
     for i, request in enumerate(requests):
         if on_start is not None:
             on_start(i)
