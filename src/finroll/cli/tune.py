@@ -2,7 +2,8 @@
 
 ``finroll tune --scenario S --controllers a,b,... [--set LABEL.OPTION=VALUE] [--estimator NAME]
 [--seeds 1-3] [--held-out-seeds 11-13]
-[--budget-rms-fin-deg X] [--points N] [--duration S] --out DIR [--json FILE|-] [--workers N]
+[--budget-rms-fin-deg X] [--budget-rms-rudder-deg X] [--max-heading-error-deg X]
+[--points N] [--duration S] --out DIR [--json FILE|-] [--workers N]
 [--scheduler ADDRESS] [--no-progress]``
 
 Registered on the main parser by :func:`add_tune_command`. Exit codes: 0 when every run ended
@@ -122,7 +123,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """Run (or resume) the tuning campaigns and write the fronts, table, tuned.toml, JSON."""
     from finroll.cli.checks import checked_variants
     from finroll.io import atomic_write_text, dumps_strict
-    from finroll.report.tune import front_table_rows, write_tune_outputs
+    from finroll.report.tune import front_table_rows, ship_front_rows, write_tune_outputs
     from finroll.studies.tuning import TuneSpec, run_tune
     from finroll.studies.tuning.tune import tune_variants
 
@@ -137,6 +138,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
         seeds=args.seeds,
         held_out_seeds=args.held_out_seeds,
         budget_rms_fin_deg=args.budget_rms_fin_deg,
+        budget_rms_rudder_deg=args.budget_rms_rudder_deg,
+        max_heading_error_deg=args.max_heading_error_deg,
         duration_s=args.duration,
         points=args.points,
     )
@@ -155,11 +158,21 @@ def cmd_tune(args: argparse.Namespace) -> int:
     else:
         if args.json:
             atomic_write_text(args.json, text + "\n")
-        for row in front_table_rows(result.data):
-            name, knob, value, rr, fin = row[:5]
-            mark = "  <- best" if row[-1] else ""
-            point = f"{knob} = {value:g}"
-            print(f"{name:<22} {point:<20} RR {rr:6.2f} %  RMS fin {fin:5.2f} deg{mark}")
+        if result.data["plant"] == "ship4":
+            for row in ship_front_rows(result.data):
+                name, knob, value, effort, rr, _, rudder, fin, heading = row[:9]
+                mark = "  <- best" if row[-1] else ""
+                print(
+                    f"{name:<22} {f'{knob} = {value:g}':<16} RR {rr:6.2f} %  RMS rudder "
+                    f"{rudder:5.2f} deg  RMS fin {fin:5.2f} deg  RMS heading error "
+                    f"{heading:5.2f} deg  (front against {effort}){mark}"
+                )
+        else:
+            for row in front_table_rows(result.data):
+                name, knob, value, rr, fin = row[:5]
+                mark = "  <- best" if row[-1] else ""
+                point = f"{knob} = {value:g}"
+                print(f"{name:<22} {point:<20} RR {rr:6.2f} %  RMS fin {fin:5.2f} deg{mark}")
     names = [p.name for p in written if p.name in ("tuned.toml", "tune.json", "report.html")]
     print(
         f"finroll tune: {result.ran} runs now, {result.stored} reused; wrote "
@@ -170,6 +183,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
         print(f"finroll tune: not ok: {one_line(line)}", file=sys.stderr)
     for line in result.over_budget:
         print(f"finroll tune: over the budget: {one_line(line)}", file=sys.stderr)
+    for line in result.heading:
+        print(f"finroll tune: heading not held: {one_line(line)}", file=sys.stderr)
     return 1 if result.failed or result.over_budget else 0
 
 
@@ -195,7 +210,7 @@ def add_tune_command(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``tune`` on the ``add_subparsers()`` object of the main parser."""
     p = subparsers.add_parser(
         "tune",
-        help="each controller's front of roll reduction against fin effort, tuned.toml",
+        help="each controller's front of roll reduction against effort, tuned.toml",
         description="Sweep each controller's effort knob on training seeds, Pareto-filter, "
         "evaluate the front on held-out seeds; resumes what OUT holds.",
     )
@@ -209,6 +224,19 @@ def add_tune_command(subparsers: Any) -> argparse.ArgumentParser:
         type=finite_positive_float,
         metavar="X",
         help="RMS fin angle budget [deg]: at_budget and tuned.toml take the best point within it",
+    )
+    p.add_argument(
+        "--budget-rms-rudder-deg",
+        type=finite_positive_float,
+        metavar="X",
+        help="container ship: the same for the fronts drawn against the RMS rudder angle",
+    )
+    p.add_argument(
+        "--max-heading-error-deg",
+        type=finite_positive_float,
+        metavar="X",
+        help="container ship: leave out of the fronts the points whose RMS heading error "
+        "exceeds X [deg] on the training seeds",
     )
     p.add_argument(
         "--points", type=positive_int, metavar="N", help="thin every knob grid to N points"

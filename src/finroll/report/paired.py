@@ -49,7 +49,10 @@ def dropped_notes(result: Any) -> dict[str, str]:
     paired over the training seeds; else it ties with it (a saturation plateau).
     """
     out = {}
+    entries = getattr(result, "data", {}).get("controllers", {})
     for name, items in getattr(result, "dominated", {}).items():
+        rudder = entries.get(name, {}).get("effort") == "rms_rudder_ss_deg"
+        less = "at less rudder" if rudder else "at less fin"
         parts = []
         for value, point, by in items:
             if by is None:
@@ -61,7 +64,7 @@ def dropped_notes(result: Any) -> dict[str, str]:
             if d.verdict == "a":
                 parts.append(
                     f"{value:g} (roll reduction {d.mean:.2f} ± {d.se:.2f} pct-pt below "
-                    f"{shown} at less fin: the knob overdrives)"
+                    f"{shown} {less}: the knob overdrives)"
                 )
             else:
                 parts.append(
@@ -74,24 +77,30 @@ def dropped_notes(result: Any) -> dict[str, str]:
 
 
 def equal_effort_pairs(
-    data: dict[str, Any], effort_deg: float, reference: str | None = None
+    data: dict[str, Any],
+    effort_deg: float,
+    reference: str | None = None,
+    effort: str = "rms_fin_deg",
 ) -> list[list[Any]]:
     """Rows ``[label, rr at effort, its SE, rr - reference's, SE, verdict]`` of a tune JSON.
 
     Each front is read per seed at ``effort_deg`` (:func:`seeds_at_effort`); the difference
     to ``reference`` (default: the first entry) is paired over the seeds both have. None
-    where a front does not reach that effort or carries no per-seed values.
+    where a front does not reach that effort or carries no per-seed values. ``effort`` is
+    the metric the fronts are read on (default the RMS fin angle).
     """
     from finroll.statistics import mean_se
 
     entries = data["controllers"]
     ref_name = reference if reference is not None else next(iter(entries), None)
-    ref = seeds_at_effort(entries[ref_name]["front"], effort_deg) if ref_name else None
+    ref = (
+        seeds_at_effort(entries[ref_name]["front"], effort_deg, effort=effort) if ref_name else None
+    )
     rows = []
     for name, entry in entries.items():
-        mine = seeds_at_effort(entry["front"], effort_deg)
+        mine = seeds_at_effort(entry["front"], effort_deg, effort=effort)
         if mine is None:
-            reached = at_effort(entry["front"], effort_deg) is not None
+            reached = at_effort(entry["front"], effort_deg, effort) is not None
             why = "no per-seed values in the file" if reached else "front does not reach it"
             rows.append([name, None, None, None, None, why])
             continue
@@ -106,10 +115,16 @@ def equal_effort_pairs(
     return rows
 
 
-def pairs_matrix(data: dict[str, Any], effort_deg: float) -> list[list[Any]]:
+def pairs_matrix(
+    data: dict[str, Any], effort_deg: float, effort: str = "rms_fin_deg"
+) -> list[list[Any]]:
     """Rows ``[label, "d ± se[*]" per column label]``: every pair's paired difference at
-    ``effort_deg``; empty when fewer than two fronts reach it with per-seed values."""
-    per = {n: seeds_at_effort(e["front"], effort_deg) for n, e in data["controllers"].items()}
+    ``effort_deg`` of ``effort``; empty when fewer than two fronts reach it with per-seed
+    values."""
+    per = {
+        n: seeds_at_effort(e["front"], effort_deg, effort=effort)
+        for n, e in data["controllers"].items()
+    }
     have = {n: v for n, v in per.items() if v}
     if len(have) < 2:
         return []
@@ -128,29 +143,34 @@ def pairs_matrix(data: dict[str, Any], effort_deg: float) -> list[list[Any]]:
 
 
 def add_paired_section(
-    doc: Any, data: dict[str, Any], efforts_deg: tuple[float, ...] = (5.0, 10.0)
+    doc: Any,
+    data: dict[str, Any],
+    efforts_deg: tuple[float, ...] = (5.0, 10.0),
+    effort: str = "rms_fin_deg",
 ) -> None:
-    """Per effort: each front's roll reduction ± SE and its paired difference to the first."""
+    """Per effort: each front's roll reduction ± SE and its paired difference to the first
+    (``effort``: the metric the fronts are read on, default the RMS fin angle)."""
     entries = list(data["controllers"])
     fronts = [e["front"] for e in data["controllers"].values()]
     if len(entries) < 2 or not any(p.get("per_seed") for f in fronts for p in f):
         return
-    doc.heading("Paired differences at equal fin effort")
+    word = "rudder" if effort == "rms_rudder_ss_deg" else "fin"
+    doc.heading(f"Paired differences at equal {word} effort")
     doc.paragraph(
-        f"Each front read per seed at the same RMS fin angle (the interpolation of the "
+        f"Each front read per seed at the same RMS {word} angle (the interpolation of the "
         f"equal-effort table applied seed by seed), against {entries[0]!r} and against the "
         f"best at that effort, paired over the seeds: 'better' or 'worse' only beyond "
         f"{WIN_SE:g} SE, else 'tie'."
     )
-    for effort in efforts_deg:
-        rows = equal_effort_pairs(data, effort)
+    for level in efforts_deg:
+        rows = equal_effort_pairs(data, level, effort=effort)
         reached = [r for r in rows if r[1] is not None]
         best = max(reached, key=lambda r: r[1])[0] if reached else None
-        to_best = {r[0]: r for r in equal_effort_pairs(data, effort, best)} if best else {}
+        to_best = {r[0]: r for r in equal_effort_pairs(data, level, best, effort)} if best else {}
         doc.table(
             [
                 "controller",
-                f"roll reduction at {effort:g} deg RMS fin [%]",
+                f"roll reduction at {level:g} deg RMS {word} [%]",
                 "± SE",
                 f"minus {entries[0]} [pct-pt]",
                 "± SE",
@@ -162,10 +182,10 @@ def add_paired_section(
             [[*r, *to_best.get(r[0], [None] * 6)[3:]] for r in rows],
             formats=[None, ".2f", ".2f", "+.2f", ".2f", None, "+.2f", ".2f", None],
         )
-        matrix = pairs_matrix(data, effort)
+        matrix = pairs_matrix(data, level, effort)
         if matrix:
             doc.paragraph(
-                f"Every pair at {effort:g} deg RMS fin: the row's roll reduction minus the "
+                f"Every pair at {level:g} deg RMS {word}: the row's roll reduction minus the "
                 "column's [pct-pt], ± its paired SE; '*' marks a win or loss beyond "
                 f"{WIN_SE:g} SE, no mark a tie."
             )

@@ -24,6 +24,7 @@ from finroll.studies.tuning.tune import CAMPAIGNS, TuneResult
 __all__ = [
     "front_table_rows",
     "plot_fronts",
+    "ship_front_rows",
     "tune_provenance",
     "tuned_toml",
     "write_tune_outputs",
@@ -73,32 +74,81 @@ def _check_value(where: str, value: Any) -> None:
     raise ValueError(f"tuned.toml: cannot write {where} = {type(value).__name__} {value!r}")
 
 
+def _efforts(data: dict[str, Any]) -> list[str]:
+    """The effort axes of a tune's fronts, in the order of their first controller."""
+    axes = [e.get("effort", "rms_fin_deg") for e in data["controllers"].values()]
+    return list(dict.fromkeys(axes)) or ["rms_fin_deg"]
+
+
 def plot_fronts(data: dict[str, Any]) -> Any:
-    """Roll reduction against RMS fin angle, one curve per controller, the bound as a line."""
+    """Roll reduction against each front's effort (one panel per effort axis: RMS fin
+    angle; on the container ship RMS rudder angle too), one curve per controller, the
+    fin-authority bound as a line."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9.0, 4.5), layout="constrained")
-    for name, entry in data["controllers"].items():
-        front = entry["front"]
-        if front:
-            ax.plot(
-                [p["rms_fin_deg"] for p in front],
-                [p["roll_reduction_pct"] for p in front],
-                marker="o",
-                label=name,
-            )
-    bound = data["authority_bound_pct"]
-    if bound is not None:
-        ax.axhline(bound, color="k", linestyle="--", label=f"authority bound {bound:.3g} %")
-    ax.set_xlabel("RMS fin angle [deg]")
-    ax.set_ylabel("roll reduction [%]")
-    ax.set_title(f"Fronts: {data['scenario']}")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    from finroll.studies.tuning.knobs import EFFORT_LABELS
+
+    axes_of = _efforts(data)
+    width = 9.0 if len(axes_of) == 1 else 12.0
+    fig, axs = plt.subplots(1, len(axes_of), figsize=(width, 4.5), layout="constrained")
+    axs = [axs] if len(axes_of) == 1 else list(axs)
+    for ax, effort in zip(axs, axes_of, strict=True):
+        for name, entry in data["controllers"].items():
+            front = entry["front"]
+            if front and entry.get("effort", "rms_fin_deg") == effort:
+                ax.plot(
+                    [p[effort] for p in front],
+                    [p["roll_reduction_pct"] for p in front],
+                    marker="o",
+                    label=name,
+                )
+        bound = data["authority_bound_pct"]
+        if bound is not None:
+            ax.axhline(bound, color="k", linestyle="--", label=f"authority bound {bound:.3g} %")
+        ax.set_xlabel(EFFORT_LABELS[effort])
+        ax.set_ylabel("roll reduction [%]")
+        ax.grid(True, alpha=0.3)
+        if len(axs) == 1:
+            ax.set_title(f"Fronts: {data['scenario']}")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+        else:
+            ax.legend(loc="best", fontsize="small")
+    if len(axs) > 1:
+        fig.suptitle(f"Fronts: {data['scenario']}")
     return fig
+
+
+def ship_front_rows(data: dict[str, Any]) -> list[list[Any]]:
+    """One row per front point of a container-ship tune: controller, knob, value, the
+    effort axis, roll reduction, its SE, RMS rudder, RMS fin, RMS heading error (and its
+    SE), RMS rudder rate, time at the rudder's angle limit, speed loss, chosen."""
+    rows = []
+    for name, entry in data["controllers"].items():
+        best = (entry["best"] or {}).get("params")
+        for p in entry["front"]:
+            ((knob, value),) = p["params"].items()
+            rows.append(
+                [
+                    name,
+                    knob,
+                    value,
+                    entry["effort"],
+                    p["roll_reduction_pct"],
+                    p.get("roll_reduction_se_pct"),
+                    p["rms_rudder_ss_deg"],
+                    p["rms_fin_deg"],
+                    p["rms_heading_error_ss_deg"],
+                    p.get("rms_heading_error_se_deg"),
+                    p["rms_rudder_rate_ss_deg_s"],
+                    p["rudder_time_at_angle_limit_pct"],
+                    p["speed_loss_pct"],
+                    "best" if p["params"] == best else "",
+                ]
+            )
+    return rows
 
 
 def front_table_rows(data: dict[str, Any]) -> list[list[Any]]:
@@ -124,9 +174,57 @@ def front_table_rows(data: dict[str, Any]) -> list[list[Any]]:
     return rows
 
 
+def _ship_fronts(doc: Document, data: dict[str, Any]) -> None:
+    """The fronts section of a container-ship tune."""
+    limit = data.get("max_heading_error_deg")
+    doc.paragraph(
+        "Container ship: roll reduction against the heading autopilot heading-pid on the same "
+        "waves. Each front is drawn against its controller's effort axis (the column "
+        "'front against': RMS rudder angle for the rudder controllers and for fins + rudder "
+        "in one MPC, RMS fin angle for fins-lq, whose rudder only keeps the heading); every "
+        "point carries its RMS heading error."
+        + (
+            f" Points over {limit:g} deg RMS heading error on the training seeds are left "
+            "out of the fronts."
+            if limit is not None
+            else ""
+        )
+    )
+    doc.heading("Fronts")
+    doc.table(
+        [
+            "controller",
+            "knob",
+            "value",
+            "front against",
+            "roll reduction [%]",
+            "± SE",
+            "RMS rudder [deg]",
+            "RMS fin [deg]",
+            "RMS heading error [deg]",
+            "± SE",
+            "RMS rudder rate [deg/s]",
+            "rudder at angle limit [%]",
+            "speed loss [%]",
+            "chosen",
+        ],
+        ship_front_rows(data),
+        formats=[None, None, ".3g", None, *(".2f",) * 4, ".3f", ".3f", ".2f", ".1f", ".3f", None],
+    )
+    doc.figure("fronts.png", plot_fronts(data), "Roll reduction against each front's effort.")
+    for effort in _efforts(data):
+        group = {n: e for n, e in data["controllers"].items() if e["effort"] == effort}
+        levels = (2.0, 4.0) if effort == "rms_rudder_ss_deg" else (1.0, 2.0)
+        add_paired_section(doc, {**data, "controllers": group}, levels, effort)
+
+
 def _document(result: TuneResult) -> Document:
     data = result.data
     doc = Document(f"finroll tune: {data['scenario']}")
+    if data.get("plant") == "ship4":
+        _ship_fronts(doc, data)
+        doc.paragraph(SE_NOTE)
+        return _notes(doc, result)
     bound = data["authority_bound_pct"]
     doc.paragraph(
         "Each controller's effort knob swept on the training seeds; the points no other "
@@ -188,11 +286,17 @@ def _document(result: TuneResult) -> Document:
     )
     doc.paragraph(SE_NOTE)
     add_paired_section(doc, data)
+    return _notes(doc, result)
+
+
+def _notes(doc: Document, result: TuneResult) -> Document:
+    """The dropped, failed, over-budget and over-heading lines, as bullets."""
     notes = [
         f"{name}: the Pareto filter dropped {text}" for name, text in dropped_notes(result).items()
     ]
     notes += [f"not ok, left out: {line}" for line in result.failed]
     notes += [f"over the budget: {line}" for line in result.over_budget]
+    notes += [f"heading not held: {line}" for line in result.heading]
     if notes:
         doc.bullets(notes)
     return doc

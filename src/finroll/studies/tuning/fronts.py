@@ -1,9 +1,14 @@
-"""Fronts of roll reduction against fin effort: points over seeds, the Pareto filter, reading off.
+"""Fronts of roll reduction against effort: points over seeds, the Pareto filter, reading off.
 
 A *point* is one controller at one knob value, its metrics averaged over seeds. A front is
-the points no other point beats on both counts (less or equal RMS fin angle and more or equal
-roll reduction), sorted by RMS fin angle: along it the roll reduction rises with the fin
-effort. LQR, PID and phase-lead fronts need the filter: past their best gain a clipped linear
+the points no other point beats on both counts (less or equal effort and more or equal
+roll reduction), sorted by effort: along it the roll reduction rises with the effort. The
+effort is the RMS fin angle (``rms_fin_deg``) unless a function is given another metric
+(``effort``: ``rms_rudder_ss_deg`` for the container ship's rudder controllers,
+:attr:`finroll.studies.tuning.knobs.EffortKnob.effort`); the ship's points keep
+:data:`SHIP_FRONT_METRICS`, its RMS heading error among them.
+
+LQR, PID and phase-lead fronts need the filter: past their best gain a clipped linear
 law (or a relay with a fixed lead) switches on the wrong phase and loses roll reduction while
 it spends the same fin, so the knob "overdrives" there.
 """
@@ -20,10 +25,13 @@ __all__ = [
     "FRONT_METRICS",
     "SEED_METRICS",
     "SE_KEYS",
+    "SHIP_FRONT_METRICS",
+    "SHIP_SE_KEYS",
     "at_effort",
     "best_point",
     "budget_point",
     "dominating",
+    "front_metrics",
     "pareto_front",
     "seeds_at_effort",
     "summarize_point",
@@ -37,6 +45,24 @@ FRONT_METRICS = (
     "time_at_angle_limit_pct",
     "stall_fraction",
 )
+#: The metrics of a front point on the container ship (plant family ``ship4``).
+SHIP_FRONT_METRICS = (
+    "roll_reduction_pct",
+    "rms_rudder_ss_deg",
+    "rms_heading_error_ss_deg",
+    "rms_rudder_rate_ss_deg_s",
+    "rudder_time_at_angle_limit_pct",
+    "rudder_time_at_rate_limit_pct",
+    "rms_fin_deg",
+    "rms_fin_rate_deg_s",
+    "time_at_angle_limit_pct",
+    "speed_loss_pct",
+)
+
+
+def front_metrics(plant: str = "roll") -> tuple[str, ...]:
+    """The metrics of a front point on plant family ``plant`` (``roll`` or ``ship4``)."""
+    return SHIP_FRONT_METRICS if plant == "ship4" else FRONT_METRICS
 
 
 #: Per-seed values a point keeps (for paired differences between fronts), and the keys of
@@ -47,25 +73,35 @@ SE_KEYS = {
     "rms_roll_reduction_pct": "rms_roll_reduction_se_pct",
     "rms_fin_deg": "rms_fin_se_deg",
 }
+#: The ship's per-seed values and their standard errors, beside :data:`SEED_METRICS`.
+SHIP_SE_KEYS = {
+    "rms_rudder_ss_deg": "rms_rudder_se_deg",
+    "rms_heading_error_ss_deg": "rms_heading_error_se_deg",
+}
 
 
-def summarize_point(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def summarize_point(
+    rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = FRONT_METRICS
+) -> dict[str, Any]:
     """Mean, spread and standard error over the seeds of one point's rows (all ``ok``).
 
     Returns
     -------
     dict
-        Every :data:`FRONT_METRICS` entry and ``rms_roll_reduction_pct`` as the mean over the
+        Every entry of ``metrics`` (:data:`FRONT_METRICS`, or :data:`SHIP_FRONT_METRICS`)
+        and ``rms_roll_reduction_pct`` as the mean over the
         rows; ``roll_reduction_std_pct`` / ``rms_fin_std_deg`` (sample standard deviation,
         ddof 1; 0 for one row); the standard errors of the mean of :data:`SEED_METRICS`
-        (:data:`SE_KEYS`, :func:`finroll.statistics.mean_se`; None for one row); ``seeds``
-        (the number of rows) and ``per_seed`` (seed as text -> the :data:`SEED_METRICS` of
+        (:data:`SE_KEYS`, :func:`finroll.statistics.mean_se`; None for one row), and on the
+        ship of the RMS rudder angle and heading error too; ``seeds``
+        (the number of rows) and ``per_seed`` (seed as text -> those values of
         that seed's run; rows without a seed column are numbered).
     """
     from finroll.statistics import mean_se
 
+    se_keys = {**SE_KEYS, **(SHIP_SE_KEYS if "rms_rudder_ss_deg" in metrics else {})}
     out: dict[str, Any] = {}
-    for key in FRONT_METRICS:
+    for key in metrics:
         out[key] = float(np.mean([float(r[key]) for r in rows]))
     for key, name in (
         ("roll_reduction_pct", "roll_reduction_std_pct"),
@@ -73,11 +109,11 @@ def summarize_point(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     ):
         values = [float(r[key]) for r in rows]
         out[name] = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
-    have = [k for k in SEED_METRICS if all(k in r for r in rows)]
+    have = [k for k in se_keys if all(k in r for r in rows)]
     for key in have:
         stats = mean_se([float(r[key]) for r in rows])
         out.setdefault(key, stats.mean)
-        out[SE_KEYS[key]] = stats.se if math.isfinite(stats.se) else None
+        out[se_keys[key]] = stats.se if math.isfinite(stats.se) else None
     out["seeds"] = len(rows)
     out["per_seed"] = {
         str(r.get("seed", i)): {k: float(r[k]) for k in have} for i, r in enumerate(rows)
@@ -85,18 +121,20 @@ def summarize_point(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def pareto_front(points: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """The non-dominated points, sorted by RMS fin angle (roll reduction strictly rising).
+def pareto_front(
+    points: Iterable[Mapping[str, Any]], effort: str = "rms_fin_deg"
+) -> list[dict[str, Any]]:
+    """The non-dominated points, sorted by ``effort`` (roll reduction strictly rising).
 
-    A point is kept when every point with less or equal ``rms_fin_deg`` has less
-    ``roll_reduction_pct``. Points with a NaN in either are dropped.
+    A point is kept when every point with less or equal ``effort`` (default the RMS fin
+    angle) has less ``roll_reduction_pct``. Points with a NaN in either are dropped.
     """
     good = [
         dict(p)
         for p in points
-        if math.isfinite(p["rms_fin_deg"]) and math.isfinite(p["roll_reduction_pct"])
+        if math.isfinite(p[effort]) and math.isfinite(p["roll_reduction_pct"])
     ]
-    good.sort(key=lambda p: (p["rms_fin_deg"], -p["roll_reduction_pct"]))
+    good.sort(key=lambda p: (p[effort], -p["roll_reduction_pct"]))
     front: list[dict[str, Any]] = []
     for p in good:
         if not front or p["roll_reduction_pct"] > front[-1]["roll_reduction_pct"]:
@@ -109,13 +147,19 @@ def best_point(front: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
     return dict(max(front, key=lambda p: p["roll_reduction_pct"])) if front else None
 
 
-def budget_point(front: Sequence[Mapping[str, Any]], budget_deg: float) -> dict[str, Any] | None:
-    """The point of largest roll reduction within an RMS fin angle budget [deg], or None."""
-    return best_point([p for p in front if p["rms_fin_deg"] <= budget_deg])
+def budget_point(
+    front: Sequence[Mapping[str, Any]], budget_deg: float, effort: str = "rms_fin_deg"
+) -> dict[str, Any] | None:
+    """The point of largest roll reduction within a budget [deg] of ``effort`` (default the
+    RMS fin angle), or None."""
+    return best_point([p for p in front if p[effort] <= budget_deg])
 
 
-def at_effort(front: Sequence[Mapping[str, Any]], rms_fin_deg: float) -> float | None:
-    """Roll reduction [%] at the RMS fin angle ``rms_fin_deg`` [deg], read off the front.
+def at_effort(
+    front: Sequence[Mapping[str, Any]], rms_fin_deg: float, effort: str = "rms_fin_deg"
+) -> float | None:
+    """Roll reduction [%] at the RMS fin angle ``rms_fin_deg`` [deg], read off the front
+    (at that value of ``effort`` when another is named).
 
     Linear interpolation between the two front points around it; None outside the front's
     range (no tuning of this controller spends exactly that fin; extrapolating would invent
@@ -123,22 +167,28 @@ def at_effort(front: Sequence[Mapping[str, Any]], rms_fin_deg: float) -> float |
     """
     if not front:
         return None
-    fin = np.array([p["rms_fin_deg"] for p in front], dtype=float)
+    fin = np.array([p[effort] for p in front], dtype=float)
     rr = np.array([p["roll_reduction_pct"] for p in front], dtype=float)
     if not fin[0] <= rms_fin_deg <= fin[-1]:
         return None
     return float(np.interp(rms_fin_deg, fin, rr))
 
 
-def dominating(front: Sequence[Mapping[str, Any]], point: Mapping[str, Any]) -> dict | None:
-    """The front point that beats a dropped ``point``: of those with less or equal RMS fin
-    angle, the one of largest roll reduction (None when there is none)."""
-    within = [q for q in front if q["rms_fin_deg"] <= point["rms_fin_deg"]]
+def dominating(
+    front: Sequence[Mapping[str, Any]], point: Mapping[str, Any], effort: str = "rms_fin_deg"
+) -> dict | None:
+    """The front point that beats a dropped ``point``: of those with less or equal
+    ``effort`` (default RMS fin angle), the one of largest roll reduction (None when there
+    is none)."""
+    within = [q for q in front if q[effort] <= point[effort]]
     return best_point(within)
 
 
 def seeds_at_effort(
-    front: Sequence[Mapping[str, Any]], rms_fin_deg: float, key: str = "roll_reduction_pct"
+    front: Sequence[Mapping[str, Any]],
+    rms_fin_deg: float,
+    key: str = "roll_reduction_pct",
+    effort: str = "rms_fin_deg",
 ) -> dict[str, float] | None:
     """Per seed, ``key`` at the RMS fin angle ``rms_fin_deg`` [deg], read off the front.
 
@@ -149,13 +199,13 @@ def seeds_at_effort(
     """
     if not front or not all("per_seed" in p for p in front):
         return None
-    fin = [p["rms_fin_deg"] for p in front]
+    fin = [p[effort] for p in front]
     if not fin[0] <= rms_fin_deg <= fin[-1]:
         return None
     i = max(0, min(int(np.searchsorted(fin, rms_fin_deg, side="right")) - 1, len(front) - 2))
     lo, hi = front[i], front[min(i + 1, len(front) - 1)]
-    span = hi["rms_fin_deg"] - lo["rms_fin_deg"]
-    w = 0.0 if span <= 0 else (rms_fin_deg - lo["rms_fin_deg"]) / span
+    span = hi[effort] - lo[effort]
+    w = 0.0 if span <= 0 else (rms_fin_deg - lo[effort]) / span
     seeds = lo["per_seed"].keys()
     if set(seeds) != set(hi["per_seed"]) or any(key not in lo["per_seed"][s] for s in seeds):
         return None

@@ -17,6 +17,23 @@ rmpc-offline, rmpc-sat)
 The grids are half decades (a third of a decade for pid) over the range where each front
 rises from almost no fin to saturation, on a regular and on an irregular sea (irregular seas
 roll less, so they need more gain to reach the same fin angle).
+
+On the container ship (plant family ``ship4``, :mod:`finroll.controllers.ship4`):
+
+``rho`` (rrd-lq, rrd-mpc, rrd-nmpc, rrd-fins-mpc, fins-lq)
+    The option ``rho`` that multiplies the command weights (``r_rudder``, and ``r_fin`` of
+    the fin controllers), every other weight at the controller's default. Smaller ``rho``,
+    more rudder (more fin). The grids are the half decades over the range of the ``rho`` axis
+    of ``finroll rrd-study`` (:data:`finroll.studies.rrd.GRIDS`: 0.03 .. 10 for the rudder,
+    0.003 .. 10 for the fins), log-even as every tune grid: one grid for every ship sea.
+
+Each knob names the effort its front is drawn against (:attr:`EffortKnob.effort`): the RMS
+fin angle on the 1-DOF plant and for ``fins-lq`` (its rudder only keeps the heading), the RMS
+rudder angle for the rudder controllers and for ``rrd-fins-mpc`` (fins and rudder in one QP:
+its front is drawn against the rudder, the actuator whose roll authority is limited by the
+right-half-plane zero, and every point carries its RMS fin angle beside it). The heading
+autopilots (``heading-pid``, ``heading-lq``) have no roll feedback: they trade no roll for
+effort, and :func:`knob_for` refuses them.
 """
 
 from __future__ import annotations
@@ -29,7 +46,13 @@ import numpy as np
 
 from finroll.errors import FinrollError
 
-__all__ = ["KNOBS", "EffortKnob", "knob_for"]
+__all__ = ["EFFORT_LABELS", "KNOBS", "NO_ROLL_FEEDBACK", "EffortKnob", "knob_for", "tunable"]
+
+#: The effort axes of the fronts, and how the reports name them.
+EFFORT_LABELS = {
+    "rms_fin_deg": "RMS fin angle [deg]",
+    "rms_rudder_ss_deg": "RMS rudder angle [deg]",
+}
 
 
 def _grid(lo_exp: float, hi_exp: float, n: int) -> tuple[float, ...]:
@@ -51,6 +74,10 @@ class EffortKnob:
         Which way of the knob spends more fin.
     fixed : tuple of (str, value)
         Options held at these values along the sweep (the base the knob moves on).
+    plant : {"roll", "ship4"}
+        The plant family of the controller (:data:`finroll.controllers.registry.PLANTS`).
+    effort : str
+        The metric of the front's effort axis (a key of :data:`EFFORT_LABELS`).
     """
 
     name: str
@@ -58,6 +85,8 @@ class EffortKnob:
     irregular: tuple[float, ...]
     more_effort: str
     fixed: tuple[tuple[str, Any], ...] = ()
+    plant: str = "roll"
+    effort: str = "rms_fin_deg"
 
     def options(self, value: float) -> dict[str, Any]:
         """The controller's options at knob ``value``."""
@@ -75,6 +104,9 @@ class EffortKnob:
 _BRYSON = (("weights", "bryson"),)
 _RHO_REGULAR = _grid(-2.0, 3.0, 11)
 _RHO_IRREGULAR = _grid(-3.0, 2.5, 12)
+_RUDDER = "rms_rudder_ss_deg"
+_SHIP_RUDDER = _grid(-1.5, 1.0, 6)  # 0.0316 .. 10: rrd-study's rho axis, log-even
+_SHIP_FINS = _grid(-2.5, 1.0, 8)  # 0.00316 .. 10
 
 #: The knob of every controller ``finroll tune`` can tune.
 KNOBS: dict[str, EffortKnob] = {
@@ -92,13 +124,49 @@ KNOBS: dict[str, EffortKnob] = {
         "gain_scale", _grid(-2.0, 1.0, 7), _grid(math.log10(0.03), 1.0, 11), "larger"
     ),
     "phase-lead": EffortKnob("roll_sat_deg", _grid(-1.5, 2.0, 8), _grid(-1.0, 1.5, 10), "smaller"),
+    **{
+        name: EffortKnob("rho", _SHIP_RUDDER, _SHIP_RUDDER, "smaller", (), "ship4", _RUDDER)
+        for name in ("rrd-lq", "rrd-mpc", "rrd-nmpc", "rrd-fins-mpc")
+    },
+    "fins-lq": EffortKnob("rho", _SHIP_FINS, _SHIP_FINS, "smaller", (), "ship4", "rms_fin_deg"),
 }
 
+#: The ship's heading autopilots: no roll feedback, nothing to trade (why :func:`knob_for`
+#: refuses them).
+NO_ROLL_FEEDBACK = ("heading-pid", "heading-lq")
 
-def knob_for(name: str) -> EffortKnob:
-    """The knob of controller ``name``; FinrollError naming the tunable ones otherwise."""
+
+def tunable(plant: str | None = None) -> list[str]:
+    """The controllers with a knob (of plant family ``plant``, or all)."""
+    return [n for n, k in KNOBS.items() if plant in (None, k.plant)]
+
+
+def knob_for(name: str, plant: str | None = None) -> EffortKnob:
+    """The knob of controller ``name``; FinrollError naming the tunable ones otherwise.
+
+    Parameters
+    ----------
+    name : str
+        A registered controller.
+    plant : {"roll", "ship4"}, optional
+        The plant family of the scenario: a controller of the other family is refused.
+    """
+    if name in NO_ROLL_FEEDBACK:
+        raise FinrollError(
+            f"--controllers: {name!r} keeps the heading only (no roll feedback: the ship's "
+            f"reference), it has no roll-effort trade-off to tune (tunable: "
+            f"{', '.join(tunable('ship4'))})"
+        )
     if name not in KNOBS:
         raise FinrollError(
-            f"--controllers: {name!r} has no effort knob to tune (tunable: {', '.join(KNOBS)})"
+            f"--controllers: {name!r} has no effort knob to tune (tunable: "
+            f"{', '.join(tunable(plant))})"
         )
-    return KNOBS[name]
+    knob = KNOBS[name]
+    if plant is not None and knob.plant != plant:
+        what = {"roll": "the 1-DOF roll plant", "ship4": "the container ship"}
+        raise FinrollError(
+            f"--controllers: {name!r} is a controller of {what[knob.plant]} but the scenario "
+            f"is {what[plant]} (tunable there: {', '.join(tunable(plant))})"
+        )
+    return knob

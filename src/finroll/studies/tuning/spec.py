@@ -38,7 +38,14 @@ class TuneSpec:
     held_out_seeds : sequence of int, optional
         Evaluation seeds (irregular seas only), disjoint from ``seeds``; None: 11, 12, 13.
     budget_rms_fin_deg : float, optional
-        RMS fin angle budget [deg] for ``at_budget`` and ``tuned.toml``.
+        RMS fin angle budget [deg] for ``at_budget`` and ``tuned.toml`` (of the fronts drawn
+        against the RMS fin angle).
+    budget_rms_rudder_deg : float, optional
+        RMS rudder angle budget [deg], the same for the fronts drawn against the RMS rudder
+        angle (the container ship's rudder controllers).
+    max_heading_error_deg : float, optional
+        Container ship: training points whose RMS heading error exceeds this [deg] are left
+        out of the fronts (a front at held heading).
     duration_s, transient_s : float, optional
         Override the scenario's run length and transient [s] (short looks, tests).
     points : int, optional
@@ -52,6 +59,8 @@ class TuneSpec:
     seeds: Sequence[int] | None = None
     held_out_seeds: Sequence[int] | None = None
     budget_rms_fin_deg: float | None = None
+    budget_rms_rudder_deg: float | None = None
+    max_heading_error_deg: float | None = None
     duration_s: float | None = None
     transient_s: float | None = None
     points: int | None = None
@@ -74,8 +83,10 @@ class TuneResult:
     failed : list of str
         One line per point that had a run not end ok (left out of the fronts).
     over_budget : list of str
-        One line per controller whose front has no point within the RMS fin budget (it is
+        One line per controller whose front has no point within its budget (it is
         left out of ``tuned``: nothing of it meets the budget).
+    heading : list of str
+        One line per controller with training points over ``max_heading_error_deg``.
     dropped : dict of str to list
         Label -> the knob values the Pareto filter dropped.
     dominated : dict of str to list
@@ -90,6 +101,7 @@ class TuneResult:
     tuned: dict[str, dict[str, Any]]
     failed: list[str] = field(default_factory=list)
     over_budget: list[str] = field(default_factory=list)
+    heading: list[str] = field(default_factory=list)
     dropped: dict[str, list[float]] = field(default_factory=dict)
     dominated: dict[str, list[tuple[float, dict, dict | None]]] = field(default_factory=dict)
     ran: int = 0
@@ -146,13 +158,29 @@ def check_tune_size(spec: TuneSpec, points: int, max_runs: int = MAX_RUNS) -> in
     return points * train
 
 
-def tune_variants(spec: TuneSpec) -> list[Variant]:
+def tune_variants(spec: TuneSpec, plant: str | None = None) -> list[Variant]:
     """The entries of ``spec`` as variants (``spec.estimator`` where one names none), checked:
-    labels distinct, each with an effort knob that its options leave free."""
+    labels distinct, each with an effort knob that its options leave free, of the plant
+    family of the scenario (``plant``; None: read from ``spec.scenario``), and the ship's
+    options (``budget_rms_rudder_deg``, ``max_heading_error_deg``) only on the ship."""
+    if plant is None:
+        from finroll.scenario import load_scenario
+
+        plant = load_scenario(spec.scenario).family
+    if plant != "ship4":
+        for flag, value in (
+            ("--budget-rms-rudder-deg", spec.budget_rms_rudder_deg),
+            ("--max-heading-error-deg", spec.max_heading_error_deg),
+        ):
+            if value is not None:
+                raise FinrollError(
+                    f"{flag}: scenario {spec.scenario!r} is the 1-DOF roll plant, which has no "
+                    "rudder and no heading: give it on a container-ship scenario (sn-*)"
+                )
     out = []
     for c in spec.controllers:
         v = c if isinstance(c, Variant) else parse_variant(c, "--controllers")
-        knob = knob_for(v.controller)
+        knob = knob_for(v.controller, plant)
         if knob.name in v.options_dict:
             raise FinrollError(
                 f"--controllers: {v.name!r} sets {knob.name}, the effort knob finroll tune "
