@@ -158,7 +158,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     else:
         if args.json:
             atomic_write_text(args.json, text + "\n")
-        if result.data["plant"] == "ship4":
+        if result.data.get("plant") == "ship4":
             for row in ship_front_rows(result.data):
                 name, knob, value, effort, rr, _, rudder, fin, heading = row[:9]
                 mark = "  <- best" if row[-1] else ""

@@ -37,6 +37,7 @@ from finroll.folders import check_folder, recover_folder
 from finroll.scenario import Scenario, load_scenario
 from finroll.simulation.authority import regular_sea_bound_pct
 from finroll.studies.tuning.fronts import (
+    FRONT_METRICS,
     SE_KEYS,
     SHIP_SE_KEYS,
     best_point,
@@ -117,7 +118,7 @@ def _config(
 
 
 def _points(
-    rows: list[dict[str, Any]], failed: list[str], metrics: tuple[str, ...]
+    rows: list[dict[str, Any]], failed: list[str], metrics: tuple[str, ...] = FRONT_METRICS
 ) -> dict[str, dict[str, Any]]:
     """Label -> the point summarised over its rows; a label with a run not ok is left out."""
     by_label: dict[str, list[dict[str, Any]]] = defaultdict(list)
@@ -323,19 +324,16 @@ def run_tune(
             "estimator": variant.estimator,
             "options": {**dict(knobs[name].fixed), **variant.options_dict},
             "knob": knob_name,
-            "effort": effort,
-            "effort_label": EFFORT_LABELS[effort],
             "front": front,
             "best": best,
             "at_budget": at_budget,
         }
-    result.data = {
-        "scenario": base.name,
-        "plant": family,
-        "authority_bound_pct": bound,
-        "max_heading_error_deg": spec.max_heading_error_deg,
-        "controllers": controllers,
-    }
+        if family == "ship4":  # the 1-DOF plant's fronts are all against the RMS fin angle
+            controllers[name].update(effort=effort, effort_label=EFFORT_LABELS[effort])
+    result.data = {"scenario": base.name, "authority_bound_pct": bound}
+    if family == "ship4":
+        result.data.update(plant=family, max_heading_error_deg=spec.max_heading_error_deg)
+    result.data["controllers"] = controllers
     return result
 
 
