@@ -14,27 +14,21 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from finroll import __version__
+from finroll.cli.at_sea import add_at_sea_command
 from finroll.cli.checks import (
     OneLineParser,
-    add_variant_options,
-    check_output_dir,
     check_output_file,
     controller_list,
     one_line,
     positive_int,
-    weights_option,
-    workers_option,
 )
 from finroll.cli.compare import (
     add_compare_command,
     add_run_command,
-    add_tuned_option,
-    prepare_variants,
 )
 from finroll.cli.estimators import add_estimators_command, prepare_scenario
 from finroll.cli.export import add_export_command
@@ -43,10 +37,8 @@ from finroll.cli.manoeuvre import add_manoeuvre_command
 from finroll.cli.paper import add_consistency_command, add_reproduce_command
 from finroll.cli.robustness import add_robustness_command
 from finroll.cli.rrd import add_rrd_command
-from finroll.cli.tune import add_fronts_option, add_tune_command, fronts_of
+from finroll.cli.tune import add_tune_command
 from finroll.errors import FinrollError
-from finroll.tuned import run_options
-from finroll.variants import parse_variant
 
 __all__ = ["main"]
 
@@ -122,62 +114,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_at_sea(args: argparse.Namespace) -> int:
-    """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
-    from finroll.controllers.registry import REGISTRY
-    from finroll.report.at_sea import write_studies_report
-    from finroll.studies.at_sea import ESTIMATED_VARIANTS, run_studies
-
-    if not args.controllers and not args.tuned:  # every registered one, and the estimated
-        args.controllers = [parse_variant(n) for n in (*REGISTRY, *ESTIMATED_VARIANTS)]
-    variants, fronts = prepare_variants(args), fronts_of(args)
-    if args.estimator is not None:  # the probe of the cost runs each variant as it will run
-        variants = [
-            v if v.estimator else replace(v, estimator=args.estimator, label=v.name)
-            for v in variants
-        ]
-    names = [v.name for v in variants]
-    options = run_options(args.weights, names, allow_code=args.allow_code)
-    from finroll.controllers.registry import check_run_options
-
-    given = {v.name: {**options.get(v.name, {}), **v.options_dict} for v in variants}
-    check_run_options(given, {v.name: v.controller for v in variants})  # before the folder
-    check_output_dir(args.out)
-    from finroll.studies.cost import studies_cost
-
-    kw = {"seeds": args.seeds, "duration": args.duration, "samples": args.samples}
-    cost = studies_cost(variants, args.studies, workers=args.workers, **kw)
-    print(f"finroll at-sea: {cost.line()}", flush=True)  # before hours of runs
-    tables = run_studies(
-        args.out,
-        variants,
-        options=options,
-        **kw,
-        run_cost=cost.per_s,
-        studies=args.studies,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=not args.no_progress,
-        estimator=args.estimator,
-    )
-    written = write_studies_report(tables, args.out, fronts)
-    print(f"wrote {len(written)} files to {args.out}/ (open report.html)")
-    stopped = sum(
-        e["failed"] for k in ("at-sea", "robustness", "sizing") for e in tables.get(k, [])
-    )
-    if stopped:
-        print(f"finroll at-sea: {stopped} runs did not end ok (see the report)", file=sys.stderr)
-    return 1 if stopped else 0
-
-
-def _study_list(text: str) -> list[str]:
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    bad = [n for n in names if n not in ("at-sea", "robustness", "sizing")]
-    if bad or not names:
-        raise argparse.ArgumentTypeError("choose from at-sea, robustness, sizing")
-    return names
-
-
 def _peer_groups(text: str) -> list[str]:
     from finroll.studies.peer_bench import GROUPS
 
@@ -227,25 +163,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("at-sea", help="irregular seas, robustness and fin sizing studies")
-    p.add_argument("--out", default="at-sea-report", metavar="DIR", help="output folder")
-    add_variant_options(p)
-    add_tuned_option(p)
-    p.add_argument(
-        "--studies",
-        type=_study_list,
-        default=None,
-        help="comma-separated subset of at-sea,robustness,sizing (default: all)",
-    )
-    p.add_argument("--seeds", type=positive_int, default=5, help="wave seeds per sea state (>= 1)")
-    p.add_argument("--duration", type=float, default=1800.0, help="simulated time per run [s]")
-    p.add_argument("--samples", type=positive_int, default=12, help="truth plants, nominal first")
-    workers_option(p)
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    weights_option(p)
-    add_fronts_option(p)
-    p.set_defaults(func=cmd_at_sea)
+    add_at_sea_command(sub)
 
     from finroll.cli.sweep import add_sweep_command
 

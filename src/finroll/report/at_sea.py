@@ -310,9 +310,14 @@ def _sizing(doc: Document, entries: list[dict[str, Any]], settings: dict[str, An
 
 
 def studies_document(tables: dict[str, Any]) -> Document:
-    """The studies' tables and figures as a :class:`Document`."""
-    doc = Document("finroll at sea: irregular seas, robustness and fin sizing")
+    """The studies' tables and figures as a :class:`Document` (the container ship's:
+    :func:`finroll.report.ship_at_sea.ship_studies_document`)."""
     settings = tables["settings"]
+    if settings.get("plant") == "ship4":
+        from finroll.report.ship_at_sea import ship_studies_document
+
+        return ship_studies_document(tables)
+    doc = Document("finroll at sea: irregular seas, robustness and fin sizing")
     if "at-sea" in tables:
         _at_sea(doc, tables["at-sea"], settings)
         _paired_table(doc, tables.get("at-sea-paired", []))

@@ -88,20 +88,26 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def probe_cost(controllers: Sequence[Any], probe_s: float = 30.0) -> dict[str, tuple[float, float]]:
+def probe_cost(
+    controllers: Sequence[Any],
+    probe_s: float = 30.0,
+    scenario: str = "ss6",
+    reference: str = REFERENCE,
+) -> dict[str, tuple[float, float]]:
     """Build time [s] and wall time per simulated second [s/s] of each controller (and
-    passive) here, in ss6.
+    the ``reference``, passive) here, in ``scenario`` (ss6; the container ship's studies
+    probe in ``sn-ss6-beam`` against ``heading-pid``).
 
     Each controller is built and run for ``probe_s`` simulated seconds (after one untimed
-    run of passive, which synthesises the waves once, as a campaign does per sea).
+    run of the reference, which synthesises the waves once, as a campaign does per sea).
     """
-    sc = load_scenario("ss6").replace(duration=probe_s, transient=0.0)
+    sc = load_scenario(scenario).replace(duration=probe_s, transient=0.0)
     resolved = sc.resolve()
-    simulate(make_controller(REFERENCE, resolved.problem), resolved)
+    simulate(make_controller(reference, resolved.problem), resolved)
     from finroll.variant_runs import as_variants
 
     out: dict[str, tuple[float, float]] = {}
-    for v in as_variants([REFERENCE, *controllers]):
+    for v in as_variants([reference, *controllers]):
         if v.name in out:
             continue
         start = time.perf_counter()
@@ -112,6 +118,8 @@ def probe_cost(controllers: Sequence[Any], probe_s: float = 30.0) -> dict[str, t
     return out
 
 
+#: The scenario and reference of the cost probe per plant family.
+_PROBES = {"roll": ("ss6", REFERENCE), "ship4": ("sn-ss6-beam", "heading-pid")}
 #: Figures of the studies' report per study (at-sea, robustness, sizing: one each).
 _FIGURES_PER_STUDY = 1
 
@@ -161,17 +169,20 @@ def campaign_cost(
     duration: float,
     workers: int | None = None,
     probe_s: float = 30.0,
+    plant: str = "roll",
 ) -> CampaignCost:
-    """Count the runs of ``configs`` (study -> campaigns) and estimate their time here."""
+    """Count the runs of ``configs`` (study -> campaigns) and estimate their time here
+    (``plant``: the family whose scenario and reference the probe runs)."""
     runs = {study: sum(count_runs(c) for c in cfgs) for study, cfgs in configs.items()}
     begin = time.perf_counter()
-    cost = probe_cost(controllers, min(probe_s, duration))
+    scenario, reference = _PROBES[plant]
+    cost = probe_cost(controllers, min(probe_s, duration), scenario, reference)
     probe = time.perf_counter() - begin
     extra = overhead_cost()
     from finroll.variant_runs import controller_label
 
     labels = [controller_label(c) for c in controllers]
-    each = [*labels, *([] if REFERENCE in labels else [REFERENCE])]
+    each = [*labels, *([] if reference in labels else [reference])]
     per_point = sum(cost[c][0] + cost[c][1] * duration for c in each)
     points = sum(runs.values()) / max(len(controllers), 1)
     n = _workers(workers)
@@ -194,14 +205,17 @@ def studies_cost(
     duration: float = 1800.0,
     samples: int = 12,
     workers: int | None = None,
+    plant: str = "roll",
 ) -> CampaignCost:
-    """:func:`campaign_cost` of :func:`finroll.studies.at_sea.run_studies` with these values."""
-    from finroll.studies.at_sea import study_configs
+    """:func:`campaign_cost` of :func:`finroll.studies.at_sea.run_studies` with these values
+    (``plant``: its plant family)."""
+    from finroll.studies.at_sea import configs_for
 
     todo = studies or ("at-sea", "robustness", "sizing")
-    configs = study_configs(controllers, todo, seeds=seeds, duration=duration, samples=samples)
+    make = configs_for(plant)
+    configs = make(controllers, todo, seeds=seeds, duration=duration, samples=samples)
     check_studies_size(configs)  # before the probe simulates anything
-    return campaign_cost(configs, controllers, duration, workers)
+    return campaign_cost(configs, controllers, duration, workers, plant=plant)
 
 
 def check_studies_size(configs: dict[str, list[SweepConfig]], max_runs: int = MAX_RUNS) -> None:
