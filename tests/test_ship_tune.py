@@ -57,8 +57,8 @@ def knob_runs() -> dict[tuple[str, float], dict[str, float]]:
 )
 def test_a_larger_rho_weights_the_command_more_and_spends_less_of_it(knob_runs, name, actuators):
     """``rho`` multiplies the command weight R (LQ gain and MPC alike): a heavier R buys less
-    actuator. Each step of rho (x31.6, x10) must cut the RMS angle by more than 20 % (measured:
-    34 % to 6x on this sea), on every actuator the controller commands; the knob's effort axis
+    actuator. Each step of rho (x31.6, x10) must cut the RMS angle by a factor above 1.2 (measured:
+    1.34 to 6.1 on this sea), on every actuator the controller commands; the knob's effort axis
     is one of those actuators, and a rudder-only controller keeps the fins at zero."""
     from finroll.studies.tuning.knobs import knob_for
 
@@ -199,3 +199,15 @@ def test_ship_tune_usage_errors_are_one_line_before_any_run(tmp_path, capsys, ar
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not out.exists()
+
+
+def test_a_ship_tune_json_is_refused_by_the_equal_effort_table(ship_tune, tmp_path, capsys):
+    """``--fronts`` reads 1-DOF fronts at equal RMS fin angle: a ship tune is refused in one
+    line before any run, naming where its fronts are read instead."""
+    out, _ = ship_tune
+    args = ["compare", "--scenario", "sn-swell", "--controllers", "rrd-lq"]
+    args += ["--fronts", str(out / "fronts.json"), "--out", str(tmp_path / "c")]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "a container-ship tune" in err[0] and "rrd-study" in err[0], err
+    assert not (tmp_path / "c").exists()

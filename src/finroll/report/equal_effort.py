@@ -91,6 +91,12 @@ def check_fronts(data: Any, where: str) -> dict[str, Any]:
         raise FinrollError(f"{where}: expected a finroll tune JSON with {', '.join(keys)}")
     if not isinstance(data["scenario"], str):
         raise FinrollError(f"{where}: scenario = {data['scenario']!r:.40}: expected a name")
+    if data.get("plant") == "ship4":
+        raise FinrollError(
+            f"{where}: a container-ship tune (fronts against RMS rudder or fin, with heading "
+            "error); the equal-effort table reads 1-DOF fronts at equal RMS fin: read the "
+            "ship's in its tune report, or compare them with finroll rrd-study"
+        )
     bound = data["authority_bound_pct"]
     if bound is not None and (
         isinstance(bound, bool) or not isinstance(bound, int | float) or not 0 < bound <= 100
