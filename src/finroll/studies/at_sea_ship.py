@@ -9,8 +9,8 @@ Son & Nomoto container ship with the RRD rudder and fins (``son-nomoto-fins``, 7
     each. Roll reduction is against the heading autopilot ``heading-pid`` on the same waves
     (the ship's reference, :data:`finroll.scenario.ship.REFERENCE`); the tables add the RMS
     heading error, the rudder's RMS angle and rate and its time at the limits, and the speed
-    loss (:data:`SHIP_COLUMNS`). The motion sickness incidence is at the deck edge, half the
-    Son & Nomoto breadth (25.4 m) off the centreline.
+    loss (:data:`~finroll.studies.at_sea_tables.SHIP_COLUMNS`). The motion sickness
+    incidence is at the deck edge, half the Son & Nomoto breadth (25.4 m) off the centreline.
 ``robustness``
     ``sn-ss6-beam`` with the truth ship's roll inertia, roll damping, GM and fin lift each
     changed by up to +-20 % (:func:`finroll.scenario.ship.ship_truth`), the controllers

@@ -76,7 +76,9 @@ class TuneResult:
     data : dict
         The JSON document: ``scenario``, ``authority_bound_pct`` and per entry (by label)
         ``controller``, ``estimator``, ``options`` (held fixed), ``knob``, ``front``, ``best``,
-        ``at_budget``.
+        ``at_budget``; on the container ship also ``plant`` (``"ship4"``) and
+        ``max_heading_error_deg`` at the top, and ``effort`` (the metric of the front's
+        effort axis) and ``effort_label`` per entry.
     tuned : dict of str to dict
         Label -> the table of its chosen point in ``tuned.toml``: ``controller`` (when the
         label is not the controller's name), ``estimator`` (when set) and the options.
