@@ -214,7 +214,7 @@ def _ship_fronts(doc: Document, data: dict[str, Any]) -> None:
     doc.figure("fronts.png", plot_fronts(data), "Roll reduction against each front's effort.")
     for effort in _efforts(data):
         group = {n: e for n, e in data["controllers"].items() if e["effort"] == effort}
-        levels = (2.0, 4.0) if effort == "rms_rudder_ss_deg" else (1.0, 2.0)
+        levels = (4.0, 8.0)  # deg RMS rudder or fin: inside every measured ship front
         add_paired_section(doc, {**data, "controllers": group}, levels, effort)
 
 
