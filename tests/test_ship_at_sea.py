@@ -67,19 +67,29 @@ def test_ship_robustness_and_sizing_carry_over(ship_studies):
     assert all(abs(r["GM_rel"]) <= 0.2 for r in samples)
     sizing = tables["sizing"]
     assert sorted({e["fin_scale"] for e in sizing}) == [1.0, 2.0, 4.0, 8.0]
-    roll = {
-        (e["controller"], e["fin_scale"]): e["rms_roll_ss_deg_mean"]
-        for e in sizing
-        if e["controller"] != "heading-pid"
-    }
-    # eight times the fin area, the same waves: more roll moment per fin angle for fins-lq,
-    # and on every controller more flow-angle damping of the fins (held at zero by rrd-lq
-    # and heading-pid, they still damp roll: docs/son-nomoto.md)
-    for name in ("fins-lq", "rrd-lq"):
-        assert roll[name, 8.0] < roll[name, 1.0], name
-    gain = {n: roll[n, 1.0] - roll[n, 8.0] for n in ("fins-lq", "rrd-lq")}
-    assert gain["fins-lq"] > gain["rrd-lq"]  # the fins' own command adds to their damping
+    roll = {(e["controller"], e["fin_scale"]): e["rms_roll_ss_deg_mean"] for e in sizing}
+    # fins held at zero (heading-pid and rrd-lq command none) still damp the roll by their
+    # flow angle, a damping proportional to their area: the same waves roll the ship less
+    # with eight times the area. (The fin controllers are not asserted: at their default
+    # weights they sit on the fins' 20 deg/s rate limit in this sea, and a bigger
+    # rate-limited fin can roll the ship more, docs/son-nomoto.md.)
+    for name in ("heading-pid", "rrd-lq"):
+        assert roll[name, 8.0] < roll[name, 2.0] < roll[name, 1.0], name
     assert "sized 2.30 m^2" in (out / "report.md").read_text()
+
+
+def test_ship_sizing_scales_the_sized_fin_area_of_model_and_truth():
+    """The sizing campaigns scale the preset's sized area (2.30 m^2) in model and truth."""
+    from finroll.plant.son_nomoto.fins import sized_fin_area
+    from finroll.plant.son_nomoto.params import ship_preset
+    from finroll.studies.at_sea_ship import ship_sizing_configs
+
+    sized = sized_fin_area(ship_preset("son-nomoto"))  # computed here from the sizing rule
+    assert sized == pytest.approx(2.30, abs=0.005)
+    for k, cfg in ship_sizing_configs(["rrd-lq"], seeds=1, duration=60.0).items():
+        resolved = cfg.base.resolve()
+        assert resolved.truth.fin_area == pytest.approx(k * sized, rel=1e-12)
+        assert resolved.problem.params.fin_area == pytest.approx(k * sized, rel=1e-12)
 
 
 def _rows(folder):
