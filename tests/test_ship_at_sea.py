@@ -118,3 +118,27 @@ def test_ship_at_sea_usage_errors_are_one_line_before_any_run(tmp_path, capsys, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("plant", ["roll", "son-nomoto"])
+def test_without_controllers_at_sea_runs_the_plants_own(tmp_path, monkeypatch, plant):
+    """The default entries are the registered controllers of the chosen plant (and the
+    estimated variants on the 1-DOF plant): the other plant's controllers cannot run there."""
+    import finroll.studies.cost
+    from finroll.controllers.registry import names_for
+    from finroll.errors import FinrollError
+    from finroll.studies.at_sea import ESTIMATED_VARIANTS, PLANTS
+    from finroll.variants import parse_variant
+
+    seen: list[str] = []
+
+    def stop(variants, *args, **kwargs):
+        seen.extend(v.name for v in variants)
+        raise FinrollError("stopped before the probe")
+
+    monkeypatch.setattr(finroll.studies.cost, "studies_cost", stop)
+    out = tmp_path / "o"
+    assert main(["at-sea", "--plant", plant, "--out", str(out), "--no-progress"]) == 2
+    family = PLANTS[plant]
+    estimated = [parse_variant(v).name for v in ESTIMATED_VARIANTS] if family == "roll" else []
+    assert seen == [*names_for(family), *estimated]

@@ -60,7 +60,7 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     """Run (or resume) the at-sea, robustness and sizing studies and write their report."""
     from finroll.cli.compare import prepare_variants
     from finroll.cli.tune import fronts_of
-    from finroll.controllers.registry import REGISTRY, names_for
+    from finroll.controllers.registry import names_for
     from finroll.report.at_sea import write_studies_report
     from finroll.scenario.ship import REFERENCE
     from finroll.studies.at_sea import ESTIMATED_VARIANTS, PLANTS, run_studies
@@ -69,8 +69,9 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
 
     family = PLANTS[args.plant]
     if not args.controllers and not args.tuned:  # every registered one, and the estimated
-        names = (*REGISTRY, *ESTIMATED_VARIANTS) if family == "roll" else names_for(family)
-        args.controllers = [parse_variant(n) for n in names]
+        estimated = ESTIMATED_VARIANTS if family == "roll" else ()
+        defaults = (*names_for(family), *estimated)  # the other plant's ones cannot run
+        args.controllers = [parse_variant(n) for n in defaults]
     variants, fronts = prepare_variants(args), fronts_of(args)
     check_plant_of(variants, args.plant, "--tuned" if not args.controllers else "--controllers")
     if family == "ship4" and REFERENCE not in {v.name for v in variants}:
