@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from finroll.report.at_sea import (
+from finroll.report.document import Document
+from finroll.report.study_cells import (
     _LIMIT,
     _basis,
     _errorbar_plot,
@@ -20,7 +21,6 @@ from finroll.report.at_sea import (
     _record_note,
     _se,
 )
-from finroll.report.document import Document
 from finroll.studies.at_sea import BOUNDED_ROLL_DEG, needed_scale
 
 __all__ = ["heading_name", "ship_studies_document"]
