@@ -1,9 +1,10 @@
 """``rrd-nmpc``: nonlinear MPC of heading and roll with the rudder on the 4-DOF model.
 
 Multiple shooting on the ship's one CasADi model (the RK4 map
-:attr:`~finroll.controllers.ship4.problem.ShipControlProblem.discrete`, all states: surge,
-sway, roll, yaw, position, heading, the rudder servo, the shaft and the fins), solved by
-IPOPT with the previous solution shifted as the start. Over ``N`` samples
+:attr:`~finroll.controllers.ship4.problem.ShipControlProblem.discrete`, every state but the
+position, on which nothing depends: surge, sway, roll, yaw, heading, the rudder servo, the
+shaft and the fins), solved by IPOPT from the previous solution and its multipliers shifted
+(:mod:`.nmpc_nlp` builds the NLP). Over ``N`` samples
 
     min  sum_{k=1}^{N-1} l(x_k) + e_N' P e_N + rho r_rudder sum_{k=0}^{N-1} delta_c,k^2
     l(x) = q_r r^2 + q_psi (psi - psi_ref)^2 + q_p p^2 + q_phi phi^2
@@ -13,33 +14,43 @@ IPOPT with the previous solution shifted as the start. Over ``N`` samples
 with the weights of ``rrd-mpc`` (on the states themselves: ``rrd-mpc`` with ``lowpass`` and
 ``highpass`` off; the band filters are not in this cost), ``e_N`` the terminal lateral
 deviation ``[v, r, psi, p, phi, delta]`` and ``P`` the Riccati solution of the same weights
-on the lateral model. The shaft is held at the operating point and the fins, if any, at zero;
-no wave is predicted (``d = 0``), as in ``rrd-mpc``. What the nonlinear model adds over
-``rrd-mpc``: the surge speed and the shaft that the linear model holds constant, the
-rudder's inflow and the roll restoring away from straight running. IPOPT failing
+on the lateral model. The shaft is held at the operating point and the fins, if any, at zero; no
+wave is predicted (``d = 0``), as in ``rrd-mpc`` without ``wave_estimate``. What the nonlinear
+model adds over ``rrd-mpc``: the surge speed and the shaft that the linear model holds constant,
+the rudder's inflow and the roll restoring away from straight running. IPOPT failing
 (infeasible, iteration limit with a violated constraint) falls back to the first move of the
 shifted previous plan, clipped (``info["fallback"] = "plan"``), else the rudder held.
+
+Speed (issue 23): the constraints and their Jacobian are compiled C (``jit``), IPOPT starts
+from the shifted primal and dual solution with the warm-start and lean options of
+``nmpc-ipopt``, and the position is not predicted; the NLP is the same (the commands equal the
+previous formulation's within IPOPT's tolerance: ``tests/ship/test_rrd_nmpc.py``).
+``pytest benchmarks/test_ship_step_time.py -k ratio`` gives the step and where it goes
+(docs/son-nomoto.md, "Per-step time"). ``info`` has IPOPT's ``function_time`` and
+``jacobian_time`` [s] of the step.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from finroll.controllers import options as opt
 from finroll.controllers.base import Status, StepResult
-from finroll.controllers.mpc.nmpc import gauss_newton_hessian, ipopt_status
+from finroll.controllers.mpc.nmpc import ipopt_status
 from finroll.controllers.options import Options, options_class
 from finroll.controllers.ship4.base import ShipControllerBase
 from finroll.controllers.ship4.common import dlqr
+from finroll.controllers.ship4.nmpc_nlp import build_shooting_nlp, predicted_states
 from finroll.controllers.ship4.problem import ShipControlProblem, wrap_angle
 from finroll.validate import NON_NEGATIVE, POSITIVE, Interval
 
 __all__ = ["RRDNonlinearMPC", "ShipNMPCOptions"]
 
 _LATERAL = ("v", "r", "psi", "p", "phi", "delta")
+#: The NLP's functions IPOPT evaluates (CasADi's timers ``t_wall_nlp_*``).
+_FUNCTIONS = ("f", "g", "grad_f", "jac_g", "jac_fg", "hess_l")
 
 
 @options_class
@@ -62,6 +73,12 @@ class ShipNMPCOptions(Options):
     rate_limit: bool = opt.flag(True, "Keep the servo off its rate limit (constraint).")
     tol: float = opt.real(1e-8, "IPOPT's tolerance.", within=POSITIVE)
     max_iter: int = opt.integer(100, "IPOPT's iteration limit.", within=Interval(1))
+    jit: bool = opt.flag(
+        True,
+        "Compile the constraints and their Jacobian with a C compiler, once per problem "
+        "(cached in the user cache folder); without one, a warning and CasADi's virtual "
+        "machine (same numbers, slower).",
+    )
 
 
 class RRDNonlinearMPC(ShipControllerBase):
@@ -70,6 +87,8 @@ class RRDNonlinearMPC(ShipControllerBase):
     name = "rrd-nmpc"
     actuators = "rudder"
     Options = ShipNMPCOptions
+    #: Whether the solver of a warm step is one SQP step (``rrd-nmpc-rti``).
+    real_time_iteration = False
 
     def __init__(self, problem: ShipControlProblem, **options: Any) -> None:
         self.options = o = self.Options.parse(self.name, options)
@@ -82,91 +101,101 @@ class RRDNonlinearMPC(ShipControllerBase):
         Q = np.diag([0.0, o.q_r, o.q_psi, o.q_p, o.q_phi, 0.0])
         R = np.array([[o.rho * o.r_rudder]])
         _, P = dlqr(A, B, Q, R)
+        self.terminal_weight = P
         self._rows = [model.index(k) for k in _LATERAL]
-        self._ipsi, self._idelta = model.index("psi"), model.index("delta")
-        self._nx, self._N = model.nx, o.horizon
-        self._solver = self._build(problem, Q, P, float(R[0, 0]))
-        N, nx = self._N, self._nx
+        self._ipsi = model.index("psi")
+        self._kept = kept = predicted_states(problem)
+        self._idelta = kept.index(model.index("delta"))  # in the predicted states
+        self._ns, self._N = len(kept), o.horizon  # predicted states
+        nlp = build_shooting_nlp(
+            problem,
+            horizon=o.horizon,
+            Q=Q,
+            P=P,
+            r=float(R[0, 0]),
+            rows=self._rows,
+            ipopt={"tol": o.tol, "max_iter": o.max_iter},
+            jit=o.jit,
+            rti=self.real_time_iteration,
+        )
+        self._solver, self.jit_compiler, self._rti = nlp.solver, nlp.compiler, nlp.rti
+        N, nx = self._N, self._ns
         step = lim.rudder_step if o.rate_limit else np.inf
         self._lbx = np.concatenate([np.full((N + 1) * nx, -np.inf), np.full(N, -lim.rudder_max)])
         self._ubx = -self._lbx
         big = 1e20
         self._lbg = np.concatenate([np.zeros((N + 1) * nx), np.full(N, -min(step, big))])
         self._ubg = -self._lbg
-        self._warm: np.ndarray | None = None
-
-    def _build(self, problem: ShipControlProblem, Q: np.ndarray, P: np.ndarray, r: float) -> Any:
-        N, nx = self._N, self._nx
-        F = problem.discrete
-        X, U = ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", 1, N)
-        x0, psi_ref = ca.SX.sym("x0", nx), ca.SX.sym("psi_ref")
-        n_op = float(self._u_op[1])
-        inputs = ca.vertcat(U, ca.DM.ones(1, N) * n_op, ca.DM.zeros(len(self._u_op) - 2, N))
-        X_next = F.map(N)(X[:, :N], inputs, ca.DM.zeros(3, N))
-        dyn = ca.vertcat(X[:, 0] - x0, ca.vec(X[:, 1:] - X_next))
-        rate = (U - X[self._idelta, :N]).T
-        ref = ca.DM(self._x_op[self._rows])
-        cost = r * ca.sumsqr(U)
-        for k in range(1, N + 1):
-            e = X[self._rows, k] - ref
-            e[2] = X[self._ipsi, k] - psi_ref
-            cost += ca.bilin(ca.DM(P if k == N else Q), e, e)
-        w, p = ca.vertcat(ca.vec(X), U.T), ca.vertcat(x0, psi_ref)
-        ipopt = {"print_level": 0, "sb": "yes", "tol": self.options.tol}
-        ipopt |= {"max_iter": self.options.max_iter, "warm_start_init_point": "yes"}
-        g = ca.vertcat(dyn, rate)
-        opts: dict[str, Any] = {  # casadi takes a mapping of option values
-            "expand": True,
-            "print_time": False,
-            "record_time": True,
-            "ipopt": ipopt,
-        }
-        # Gauss-Newton: the cost's Hessian only (the dynamics' curvature dropped, the rate
-        # rows are linear); the exact Hessian of the RK4 map cost 25x per iteration
-        opts["hess_lag"] = gauss_newton_hessian(w, p, cost, g, g.numel())
-        nlp = {"x": w, "p": p, "f": cost, "g": g}
-        return ca.nlpsol("rrd_nmpc", "ipopt", nlp, opts)
+        self._warm: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
         """Forget the previous solution."""
         super().reset(x0, t0)
         self._warm = None
 
+    def _solver_now(self) -> Any:
+        """The NLP solver of this step (IPOPT; :mod:`.nmpc_rti` chooses)."""
+        return self._solver
+
+    def _status(self, solver: Any, return_status: str, violation: float, u0: float) -> Status:
+        """The step's status from the solver's return status (:func:`ipopt_status`)."""
+        return ipopt_status(return_status, violation, u0)
+
+    def _shift(self, v: np.ndarray) -> np.ndarray:
+        """A vector of the layout of ``w`` (or of ``g``: the same) shifted by one sample, the
+        last node and the last command repeated."""
+        N, nx = self._N, self._ns
+        X, U = v[: (N + 1) * nx].reshape(N + 1, nx), v[(N + 1) * nx :]
+        return np.concatenate([X[1:].ravel(), X[-1], U[1:], U[-1:]])
+
     def _step(self, x: np.ndarray, t: float) -> StepResult:
-        N, nx = self._N, self._nx
+        N, nx = self._N, self._ns
         heading = float(self._x_op[self._ipsi])
         psi_ref = float(x[self._ipsi]) - wrap_angle(float(x[self._ipsi]) - heading)
+        s = x[self._kept]
         if self._warm is None:
-            w0 = np.concatenate([np.tile(x, N + 1), np.full(N, float(x[self._idelta]))])
+            w0 = np.concatenate([np.tile(s, N + 1), np.full(N, float(s[self._idelta]))])
+            lam_x0, lam_g0 = np.zeros(w0.size), np.zeros(self._lbg.size)
         else:
-            w0 = self._warm
-            w0[:nx] = x
-        sol = self._solver(
+            w0, lam_x0, lam_g0 = self._warm
+            w0[:nx] = s
+        solver = self._solver_now()
+        sol = solver(
             x0=w0,
-            p=np.concatenate([x, [psi_ref]]),
+            p=np.concatenate([s, [psi_ref]]),
             lbx=self._lbx,
             ubx=self._ubx,
             lbg=self._lbg,
             ubg=self._ubg,
+            lam_x0=lam_x0,
+            lam_g0=lam_g0,
         )
-        stats = self._solver.stats()
+        stats = solver.stats()
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
         violation = float(max(np.max(self._lbg - g), np.max(g - self._ubg), 0.0))
         u0 = float(w[(N + 1) * nx])
-        status = ipopt_status(stats["return_status"], violation, u0)
-        info: dict[str, Any] = {"ipopt_status": stats["return_status"], "violation": violation}
+        status = self._status(solver, stats["return_status"], violation, u0)
+        info: dict[str, Any] = {
+            "ipopt_status": stats["return_status"],
+            "violation": violation,
+            # of IPOPT's t_wall_total [s]: the evaluations, and the Jacobian's share of them
+            "function_time": sum(stats.get(f"t_wall_nlp_{k}", 0.0) for k in _FUNCTIONS),
+            "jacobian_time": float(
+                stats.get("t_wall_nlp_jac_g", stats.get("t_wall_nlp_jac_fg", 0))
+            ),
+            "method": "sqp-step" if solver is self._rti else "ipopt",
+        }
         if status.is_failure:
             if self._warm is None:
                 return self.hold(f"IPOPT: {stats['return_status']}")
-            u0 = float(self._warm[(N + 1) * nx])
+            w, lam_x, lam_g = self._warm
+            u0 = float(w[(N + 1) * nx])
             info["fallback"] = "plan"
-            w = self._warm
-        # the next start: this plan shifted by one sample, its last step repeated
-        X, U = w[: (N + 1) * nx].reshape(N + 1, nx), w[(N + 1) * nx :]
-        self._warm = np.concatenate(
-            [np.vstack([X[1:], X[-1:]]).ravel(), np.concatenate([U[1:], U[-1:]])]
-        )
+        else:
+            lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
+        # the next start: this plan and its multipliers shifted by one sample
+        self._warm = (self._shift(w), self._shift(lam_x), self._shift(lam_g))
         return StepResult(
             self.problem.command(u0, 0.0),  # type: ignore[arg-type]  # a command vector
             status if not info.get("fallback") else Status.FAILED,
