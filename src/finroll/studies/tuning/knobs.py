@@ -20,7 +20,7 @@ roll less, so they need more gain to reach the same fin angle).
 
 On the container ship (plant family ``ship4``, :mod:`finroll.controllers.ship4`):
 
-``rho`` (rrd-lq, rrd-mpc, rrd-nmpc, rrd-fins-mpc, fins-lq)
+``rho`` (rrd-lq, rrd-mpc, rrd-nmpc, rrd-nmpc-rti, rrd-rmpc-offline, rrd-fins-mpc, fins-lq)
     The option ``rho`` that multiplies the command weights (``r_rudder``, and ``r_fin`` of
     the fin controllers), every other weight at the controller's default. Smaller ``rho``,
     more rudder (more fin). The grids are the half decades over the range of the ``rho`` axis
@@ -126,7 +126,10 @@ KNOBS: dict[str, EffortKnob] = {
     "phase-lead": EffortKnob("roll_sat_deg", _grid(-1.5, 2.0, 8), _grid(-1.0, 1.5, 10), "smaller"),
     **{
         name: EffortKnob("rho", _SHIP_RUDDER, _SHIP_RUDDER, "smaller", (), "ship4", _RUDDER)
-        for name in ("rrd-lq", "rrd-mpc", "rrd-nmpc", "rrd-fins-mpc")
+        for name in (
+            *("rrd-lq", "rrd-mpc", "rrd-nmpc", "rrd-nmpc-rti", "rrd-rmpc-offline"),
+            "rrd-fins-mpc",
+        )
     },
     "fins-lq": EffortKnob("rho", _SHIP_FINS, _SHIP_FINS, "smaller", (), "ship4", "rms_fin_deg"),
 }

@@ -77,7 +77,8 @@ CAMPAIGNS = ("train", "heldout")
 SLOWEST_FIRST = (
     *("mpc-multistage", "rmpc-sat", "mpc-tube", "nmpc-ipopt", "rmpc-lmi", "nmpc-rti"),
     *("mpc-qp", "rmpc-offline", "lqr", "pid", "phase-lead"),
-    *("rrd-nmpc", "rrd-fins-mpc", "rrd-mpc", "fins-lq", "rrd-lq"),
+    *("rrd-nmpc", "rrd-rmpc-offline", "rrd-nmpc-rti", "rrd-fins-mpc", "rrd-mpc", "fins-lq"),
+    "rrd-lq",
 )
 
 
