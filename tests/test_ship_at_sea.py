@@ -122,12 +122,12 @@ def test_ship_at_sea_usage_errors_are_one_line_before_any_run(tmp_path, capsys, 
 
 @pytest.mark.parametrize("plant", ["roll", "son-nomoto"])
 def test_without_controllers_at_sea_runs_the_plants_own(tmp_path, monkeypatch, plant):
-    """The default entries are the registered controllers of the chosen plant (and the
-    estimated variants on the 1-DOF plant): the other plant's controllers cannot run there."""
+    """The default entries are the registered controllers of the chosen plant and that
+    plant's estimated variants: the other plant's controllers cannot run there."""
     import finroll.studies.cost
     from finroll.controllers.registry import names_for
     from finroll.errors import FinrollError
-    from finroll.studies.at_sea import ESTIMATED_VARIANTS, PLANTS
+    from finroll.studies.at_sea import ESTIMATED_VARIANTS, PLANTS, SHIP_ESTIMATED_VARIANTS
     from finroll.variants import parse_variant
 
     seen: list[str] = []
@@ -140,5 +140,6 @@ def test_without_controllers_at_sea_runs_the_plants_own(tmp_path, monkeypatch, p
     out = tmp_path / "o"
     assert main(["at-sea", "--plant", plant, "--out", str(out), "--no-progress"]) == 2
     family = PLANTS[plant]
-    estimated = [parse_variant(v).name for v in ESTIMATED_VARIANTS] if family == "roll" else []
+    listed = ESTIMATED_VARIANTS if family == "roll" else SHIP_ESTIMATED_VARIANTS
+    estimated = [parse_variant(v).name for v in listed]
     assert seen == [*names_for(family), *estimated]

@@ -10,8 +10,9 @@ Registered on the main parser by :func:`add_at_sea_command`. ``--plant`` picks t
 in ``sn-ss5``-``sn-ss7`` beam and quartering (:mod:`finroll.studies.at_sea_ship`), with the
 reference ``heading-pid`` always among the controllers (its runs are the reference runs, at
 no cost) and first in the paired differences. Without ``--controllers`` every registered
-controller of that plant runs (and, on the 1-DOF plant,
-:data:`~finroll.studies.at_sea.ESTIMATED_VARIANTS`; the ship has no estimated variants yet).
+controller of that plant runs, and its estimated variants
+(:data:`~finroll.studies.at_sea.ESTIMATED_VARIANTS`, on the ship
+:data:`~finroll.studies.at_sea.SHIP_ESTIMATED_VARIANTS`).
 Exit codes: 0 when every run ended ok, 1 when some did not (named in the report), 2 for a
 usage error (one line, before any run).
 """
@@ -63,13 +64,18 @@ def cmd_at_sea(args: argparse.Namespace) -> int:
     from finroll.controllers.registry import names_for
     from finroll.report.at_sea import write_studies_report
     from finroll.scenario.ship import REFERENCE
-    from finroll.studies.at_sea import ESTIMATED_VARIANTS, PLANTS, run_studies
+    from finroll.studies.at_sea import (
+        ESTIMATED_VARIANTS,
+        PLANTS,
+        SHIP_ESTIMATED_VARIANTS,
+        run_studies,
+    )
     from finroll.tuned import run_options
     from finroll.variants import parse_variant
 
     family = PLANTS[args.plant]
     if not args.controllers and not args.tuned:  # every registered one, and the estimated
-        estimated = ESTIMATED_VARIANTS if family == "roll" else ()
+        estimated = ESTIMATED_VARIANTS if family == "roll" else SHIP_ESTIMATED_VARIANTS
         defaults = (*names_for(family), *estimated)  # the other plant's ones cannot run
         args.controllers = [parse_variant(n) for n in defaults]
     variants, fronts = prepare_variants(args), fronts_of(args)

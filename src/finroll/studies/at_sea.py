@@ -60,6 +60,7 @@ __all__ = [
     "ESTIMATED_VARIANTS",
     "FIN_SCALES",
     "PLANTS",
+    "SHIP_ESTIMATED_VARIANTS",
     "aggregate",
     "at_sea_config",
     "campaign_folders",
@@ -83,6 +84,12 @@ ESTIMATED_VARIANTS = (
     "lqg=lqr[estimator=kalman;wave_estimate=true]",
     "mpc-qp+kf=mpc-qp[estimator=kalman;wave_estimate=true]",
     "nmpc-rti+kf=nmpc-rti[estimator=kalman;wave_estimate=true]",
+)
+#: The container ship's: its MPCs predicting the three wave loads with the ship's Kalman
+#: filter (:mod:`finroll.estimation.ship_filter`), rudder alone and fins + rudder.
+SHIP_ESTIMATED_VARIANTS = (
+    "rrd-mpc+kf=rrd-mpc[estimator=kalman;wave_estimate=true]",
+    "rrd-fins-mpc+kf=rrd-fins-mpc[estimator=kalman;wave_estimate=true]",
 )
 
 
