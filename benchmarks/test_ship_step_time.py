@@ -8,7 +8,8 @@ on the paper's scenario. ``test_ship_to_roll_step_ratio`` steps a ship controlle
 the medians and their ratio in the benchmark's ``extra_info`` (``--benchmark-json FILE``):
 ``rrd-mpc`` and ``rrd-fins-mpc`` (4-DOF lateral model, 6 and 7 states, 20 steps, OSQP) against
 ``mpc-qp`` (1-DOF), ``rrd-nmpc`` (the nonlinear 4-DOF model, CasADi + IPOPT) against
-``nmpc-ipopt`` and ``rrd-nmpc-rti`` (one SQP step a sample) against ``nmpc-rti``, with where
+``nmpc-ipopt``, ``rrd-nmpc-rti`` (one SQP step a sample) against ``nmpc-rti`` and
+``rrd-rmpc-offline`` (Theorem 1's ellipsoids solved offline) against ``rmpc-offline``, with where
 each step goes (:func:`profile`: iterations, the solver's share, for the ship's NMPCs the
 function evaluations' and the Jacobian's shares from CasADi's timers).
 Under ``--benchmark-disable`` each case runs a few steps and nothing is timed.
@@ -26,9 +27,8 @@ from finroll.scenario import load_scenario
 from finroll.simulation.harness import simulate
 
 SHIP = sorted(names_for("ship4"))
-PAIRS = [("rrd-mpc", "mpc-qp"), ("rrd-fins-mpc", "mpc-qp")]
-PAIRS += [("rrd-nmpc", "nmpc-ipopt")] if "rrd-nmpc" in SHIP else []
-PAIRS += [("rrd-nmpc-rti", "nmpc-rti")] if "rrd-nmpc-rti" in SHIP else []
+PAIRS = [("rrd-mpc", "mpc-qp"), ("rrd-fins-mpc", "mpc-qp"), ("rrd-nmpc", "nmpc-ipopt")]
+PAIRS += [("rrd-nmpc-rti", "nmpc-rti"), ("rrd-rmpc-offline", "rmpc-offline")]
 
 
 class ShipReplay:
