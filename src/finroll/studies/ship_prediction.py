@@ -18,8 +18,8 @@ mean loads over each sample.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -135,12 +135,17 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:
         print(f"{p.prog}: {exc}", file=sys.stderr)
         return 1
+    from finroll.io import atomic_write_text, dumps_strict
+
     if a.json == "-":
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
         return 0
     if a.json:
-        with open(a.json, "w", encoding="utf-8") as f:
-            json.dump(out, f, indent=2)
+        try:
+            atomic_write_text(Path(a.json), dumps_strict(out, indent=2) + "\n")
+        except FinrollError as exc:
+            print(f"{p.prog}: {exc}", file=sys.stderr)
+            return 1
     print(f"{a.scenario}, {a.controller} on kalman, sea seed {a.seed}: predicted roll moment")
     print("steps ahead  seconds  K_w nrmse  K_w corr  roll nrmse  roll corr")
     for r in out["rows"]:

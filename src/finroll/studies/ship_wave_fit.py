@@ -19,9 +19,9 @@ def main(argv: list[str] | None = None) -> int:
     the wave model's fit per load (its ``info``) and the fraction of the roll moment's
     variance above 0.3, 0.44, 0.6 and 1 rad/s, as JSON."""
     import argparse
-    import json
 
     from finroll.errors import FinrollError
+    from finroll.io import dumps_strict
     from finroll.scenario import load_scenario
 
     p = argparse.ArgumentParser(prog="python -m finroll.studies.ship_wave_fit")
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     S = spectra.S[1]
     above = {f"{c:g}": float(S[spectra.we > c].sum() / S.sum()) for c in (0.3, 0.44, 0.6, 1.0)}
     out = {"name": model.name, "nw": model.nw, **model.info}
-    print(json.dumps({**out, "K_w_variance_fraction_above_rad_s": above}, indent=2))
+    print(dumps_strict({**out, "K_w_variance_fraction_above_rad_s": above}, indent=2))
     return 0
 
 
