@@ -151,3 +151,45 @@ def test_summarize_means_over_seeds_and_skips_null_metrics() -> None:
     assert out["roll_reduction_pct"] == 2.0 and out["seeds"] == 2
     assert out["roll_reduction_std_pct"] == pytest.approx(math.sqrt(2.0))
     assert out["octave_sensitivity_peak"] == 3.0 and math.isnan(out["speed_loss_pct"])
+
+
+def test_the_paired_reading_removes_the_waves_both_fronts_share() -> None:
+    """Seed by seed on a plane: the other front's roll reduction on seed s is the plane plus
+    that sea's offset ``c_s`` (shared by both fronts: the same waves), the first's its own
+    values plus ``c_s`` plus a small ``e_s``. The interpolation is exact on a plane, so
+    ``d_s`` is known in closed form: the mean over the matches of (first - plane) plus
+    ``e_s``; the paired SE is the spread of ``e_s`` alone, whatever the size of ``c_s``."""
+    sea = {"11": -6.0, "12": 0.0, "13": 9.0}  # a sea-to-sea spread far above the difference
+    own = {"11": 0.3, "12": -0.1, "13": 0.1}
+
+    def point(a: float, h: float, rr: float, extra: dict[str, float]) -> dict:
+        by_seed = {s: rr + c + extra.get(s, 0.0) for s, c in sea.items()}
+        mean = float(np.mean(list(by_seed.values())))
+        base = {"rms_rudder_ss_deg": a, "rms_heading_error_ss_deg": h}
+        return {**base, "roll_reduction_pct": mean, "roll_reduction_by_seed_pct": by_seed}
+
+    other = [
+        point(a, h, _plane(a, h), {})
+        for a, h in itertools.product((1.0, 2.0, 4.0, 8.0), (0.1, 0.3, 1.0))
+    ]
+    first = [point(3.0, 0.2, 30.0, own), point(5.0, 0.5, 20.0, own)]
+    out = equal_rudder_and_heading(first, other)
+    base = np.mean([30.0 - _plane(3.0, 0.2), 20.0 - _plane(5.0, 0.5)])
+    want = {s: base + e for s, e in own.items()}
+    np.testing.assert_allclose([out["by_seed_pp"][s] for s in sea], list(want.values()), rtol=1e-9)
+    assert np.mean(list(out["by_seed_pp"].values())) == pytest.approx(out["mean_pp"], rel=1e-12)
+    se = np.std(list(own.values()), ddof=1) / math.sqrt(3)
+    assert out["paired_se_pp"] == pytest.approx(se, rel=1e-9)  # 0.12 pp, not the sea's 4.4
+    # points without seeds (older studies) or on other seeds: no paired reading
+    bare = [{k: v for k, v in p.items() if k != "roll_reduction_by_seed_pct"} for p in first]
+    assert "paired_se_pp" not in equal_rudder_and_heading(bare, other)
+    moved = [{**p, "roll_reduction_by_seed_pct": {"1": 0.0}} for p in first]
+    assert "paired_se_pp" not in equal_rudder_and_heading(moved, other)
+
+
+def test_summarize_keeps_each_seeds_roll_reduction() -> None:
+    from finroll.studies.rrd_compare import STUDY_METRICS, summarize
+
+    rows = [{**dict.fromkeys(STUDY_METRICS, float(s)), "seed": s} for s in (11, 12)]
+    assert summarize(rows)["roll_reduction_by_seed_pct"] == {"11": 11.0, "12": 12.0}
+    assert "roll_reduction_by_seed_pct" not in summarize([dict.fromkeys(STUDY_METRICS, 1.0)])

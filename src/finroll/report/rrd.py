@@ -115,11 +115,15 @@ def _pairs_section(doc: Document, d: dict[str, Any]) -> None:
             + "; ".join(f"{k} = {v}" for k, v in variants.items())
             + f". Sensors: {d.get('sensors', 'none')}."
         )
-    rows = [
-        [pair, c["n"], c["wins"], _num(c["mean_pp"]), _num(c["min_pp"]), _num(c["max_pp"])]
-        for pair, c in pairs.items()
-    ]
-    doc.table(["A - B", "points of A in B's hull", "A more", "mean [pp]", "min", "max"], rows)
+    keys = ("mean_pp", "paired_se_pp", "min_pp", "max_pp")
+    rows = [[pair, c["n"], c["wins"], *(_num(c.get(k)) for k in keys)] for pair, c in pairs.items()]
+    head = ["A - B", "points of A in B's hull", "A more", "mean [pp]", "paired SE [pp]"]
+    doc.table([*head, "min", "max"], rows)
+    doc.paragraph(
+        "Paired SE: the mean difference taken seed by seed (both fronts ran on the same "
+        "held-out waves), its standard error over the seeds; a difference within 2 of them is "
+        "not resolved."
+    )
 
 
 def _combined_section(doc: Document, d: dict[str, Any]) -> None:

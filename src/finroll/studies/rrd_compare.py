@@ -31,6 +31,7 @@ __all__ = [
     "combined_against_alone",
     "equal_rudder_and_heading",
     "front_value",
+    "paired_by_seed",
     "pareto",
     "summarize",
 ]
@@ -63,6 +64,10 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     rr = [float(r["roll_reduction_pct"]) for r in rows]
     out["roll_reduction_std_pct"] = float(np.std(rr, ddof=1)) if len(rr) > 1 else 0.0
     out["seeds"] = len(rows)
+    if all("seed" in r for r in rows):  # for the paired reading (equal_rudder_and_heading)
+        out["roll_reduction_by_seed_pct"] = {
+            str(r["seed"]): float(r["roll_reduction_pct"]) for r in rows
+        }
     return out
 
 
@@ -142,7 +147,47 @@ def equal_rudder_and_heading(
         "mean_pp": float(np.mean(diffs)),
         "min_pp": float(np.min(diffs)),
         "max_pp": float(np.max(diffs)),
+        **paired_by_seed(first, other, values),
     }
+
+
+def paired_by_seed(
+    first: Sequence[Mapping[str, Any]], other: Sequence[Mapping[str, Any]], values: np.ndarray
+) -> dict[str, Any]:
+    """The reading of :func:`equal_rudder_and_heading` seed by seed: its standard error.
+
+    Every point of both fronts ran on the same held-out seeds (the same waves). For each seed
+    ``s`` the other front's roll reductions on ``s`` are interpolated at the same places (the
+    points' mean efforts), and ``d_s`` is the mean over the matches of the first's roll
+    reduction on ``s`` minus that. The mean of ``d_s`` is ``mean_pp`` (the interpolation is
+    linear in the values); their spread over the seeds is the paired one, free of the
+    sea-to-sea variation both fronts share.
+
+    Returns
+    -------
+    dict
+        ``paired_se_pp`` (sample standard deviation of ``d_s`` over the root of the number of
+        seeds; NaN with fewer than 2 seeds) and ``by_seed_pp`` (``d_s`` per seed); empty when
+        a point lacks ``roll_reduction_by_seed_pct`` or the two fronts ran on other seeds.
+    """
+    from scipy.interpolate import LinearNDInterpolator
+
+    per_point = [p.get("roll_reduction_by_seed_pct") for p in (*first, *other)]
+    seeds = sorted(per_point[0] or {}, key=int) if per_point else []
+    if not seeds or any(s is None or set(s) != set(seeds) for s in per_point):
+        return {}
+    inside = np.isfinite(np.asarray(values, dtype=float))
+    by_seed: dict[str, float] = {}
+    for seed in seeds:
+        f = LinearNDInterpolator(
+            _plane(other), [p["roll_reduction_by_seed_pct"][seed] for p in other]
+        )
+        on_seed = np.asarray(f(_plane(first)), dtype=float)[inside]
+        mine = np.array([p["roll_reduction_by_seed_pct"][seed] for p in first])[inside]
+        by_seed[seed] = float(np.mean(mine - on_seed))
+    d = np.array(list(by_seed.values()))
+    se = float(np.std(d, ddof=1) / np.sqrt(d.size)) if d.size > 1 else math.nan
+    return {"paired_se_pp": se, "by_seed_pp": by_seed}
 
 
 def front_value(points: Sequence[Mapping[str, Any]], effort: str, at: float) -> float:
