@@ -558,3 +558,34 @@ def test_longest_first_orders_the_work_by_measured_cost() -> None:
     assert sorted(t.keys for t in order) == sorted(t.keys for t in tasks)
     unmeasured = longest_first(tasks, {"pid": 1e-4})
     assert [t.runs[0].entry.controller for t in unmeasured][-2:] == ["pid", "pid"]
+
+
+def test_a_summary_of_many_entries_keeps_its_panels(tmp_path):
+    """60 entries (a training campaign of ``finroll rrd-study``): the legend goes below the
+    panels and the figure grows, so the panels keep their size (matplotlib warned that
+    constrained_layout collapsed them when the legend sat inside the first panel)."""
+    import warnings
+
+    from matplotlib.image import imread
+
+    from finroll.sweep.summary import plot_summary, summarize
+
+    rows = [
+        {
+            "controller": f"c{i}",
+            "Hs_m": hs,
+            "Tp_s": 8.0,
+            "heading_deg": 90.0,
+            "speed_kn": 15.0,
+            "status": "ok",
+            "rms_roll_ss_deg": 1.0 + i / 60,
+            "roll_reduction_pct": float(i),
+        }
+        for i in range(60)
+        for hs in (2.0, 4.0)
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        path = plot_summary(summarize(rows), tmp_path / "s.png")
+    height, width = imread(path).shape[:2]
+    assert width == 1200 and height == round(120 * (4.2 + 0.2 * 20))  # 20 legend rows of 3

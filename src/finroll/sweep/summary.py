@@ -35,6 +35,10 @@ SUMMARY_FILES = ("summary.csv", "summary.md", "summary.png")
 GROUP_COLUMNS = ("controller", "Hs_m", "Tp_s", "heading_deg", "speed_kn")
 _STATS = (("rms_roll_ss_deg", "rms_roll_deg"), ("roll_reduction_pct", "roll_reduction_pct"))
 _STYLES = ("-", "--", ":", "-.")
+#: Up to this many series the legend sits inside the first panel; more go below the panels
+#: (the figure grows with them): a legend of a training campaign's 60 grid points inside a
+#: panel collapsed the axes.
+_LEGEND_INSIDE = 12
 
 
 def _order(v: Any) -> tuple[int, Any]:
@@ -139,7 +143,9 @@ def plot_summary(
         series.setdefault((s["controller"], rest), []).append(s)
     controllers = list(dict.fromkeys(c for c, _ in series))
     rests = list(dict.fromkeys(r for _, r in series))
-    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    many = axes is None and len(series) > _LEGEND_INSIDE  # the legend goes below the panels
+    rows_below = math.ceil(len(series) / 3) if many else 0
+    fig = Figure(figsize=(10, 4.2 + 0.2 * rows_below), layout="constrained")
     panels_axes = list(axes) if axes is not None else list(fig.subplots(1, 2))
     panels = (
         ("rms_roll_deg", "RMS roll after transient [deg]"),
@@ -163,7 +169,11 @@ def plot_summary(
         ax.set_xlabel("significant wave height Hs [m]")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    panels_axes[0].legend(fontsize="small")
+    if many:
+        handles, labels = panels_axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize="small")
+    else:
+        panels_axes[0].legend(fontsize="small")
     if axes is not None or path is None:
         return panels_axes
     if title:
