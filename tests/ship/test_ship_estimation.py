@@ -248,6 +248,19 @@ def test_wave_estimate_without_a_wave_model_is_refused(swell) -> None:
         simulate(mpc, rs, estimator="ideal")
 
 
+def test_compare_names_the_estimator_the_ship_has_for_a_wave_estimating_variant(
+    tmp_path, capsys
+) -> None:
+    """One line, exit 2, before any run; on the ship it names kalman only (no ekf there)."""
+    from finroll.cli.main import main
+
+    args = ["compare", "--scenario", "sn-swell", "--out", str(tmp_path / "o")]
+    assert main([*args, "--controllers", "rrd-mpc[wave_estimate=true]"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "(estimator=kalman in its brackets" in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_the_prediction_study_reads_the_roll_moment_ahead() -> None:
     """``python -m finroll.studies.ship_prediction``: the narrowband moment (a resonator at
     1 rad/s, period 6.3 s) is predicted better one sample ahead than half a period ahead,

@@ -73,9 +73,10 @@ def _prepare(scenario: str, variants: Sequence[Any], estimator: str | None, comm
         uses = v.options_dict.get("wave_estimate") is True
         given = v.estimator or sc.estimator.estimator_name
         if uses and given == "ideal":
+            which = "kalman" if sc.family == "ship4" else "kalman or ekf"  # no ekf on the ship
             raise UsageError(
                 f"--controllers {v.name!r}: wave_estimate = true needs an estimator with a "
-                "wave model (estimator=kalman or ekf in its brackets, or --estimator kalman)"
+                f"wave model (estimator={which} in its brackets, or --estimator kalman)"
             )
     return sc
 
