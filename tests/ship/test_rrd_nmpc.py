@@ -137,6 +137,16 @@ def test_finroll_bench_times_the_ship_controllers_on_their_full_states() -> None
     assert set(defaults) == set(names_for("ship4"))
 
 
+def test_finroll_bench_on_the_ship_checks_no_1dof_target(capsys) -> None:
+    """The passive one-hour target is ss6's (1-DOF plant): a ship bench does not print it."""
+    from finroll.cli.main import main
+
+    argv = ["bench", "--scenario", "sn-narrowband", "--controllers", "rrd-lq", "--steps", "2"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "rrd-lq p99 / Ts [%]" in out and "passive one-hour run" not in out
+
+
 def test_the_real_time_iteration_follows_the_converged_nmpc() -> None:
     """rrd-nmpc-rti on its own closed loop (60 s, narrowband sea) against rrd-nmpc converged
     (IPOPT at 1e-10, warm-started along the same states). Its first step is IPOPT's, so the

@@ -99,7 +99,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True),
     )
     rows = [r.row() for r in results.values()]
-    targets = bench.check_targets(results, bench.time_passive_hour())
+    from finroll.scenario import load_scenario
+
+    one_dof = load_scenario(args.scenario).family == "roll"  # the passive hour is ss6's
+    targets = bench.check_targets(results, bench.time_passive_hour() if one_dof else None)
     print_table(rows, table)
     print_targets(targets, table)
     if args.json:
