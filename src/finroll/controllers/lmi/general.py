@@ -43,7 +43,7 @@ import scipy.linalg
 
 from finroll.controllers.base import Status
 from finroll.controllers.lmi.blocks import cost_lmi, cost_matrix
-from finroll.controllers.lmi.solver import INV_R2_CAP, R_MIN, status_from_cvxpy
+from finroll.controllers.lmi.solver import INV_R2_CAP, R_MIN, LMISolution, status_from_cvxpy
 from finroll.controllers.lmi.theorem1 import LMICheck
 from finroll.errors import ParameterError
 
@@ -51,7 +51,6 @@ __all__ = [
     "SETTINGS",
     "GeneralLMI",
     "GeneralLMIData",
-    "GeneralSolution",
     "check_general",
     "general_riccati_scale",
 ]
@@ -180,27 +179,6 @@ class GeneralLMIData:
         return _sym_sqrt(self.Ru)
 
 
-@dataclass(frozen=True)
-class GeneralSolution:
-    """One solve, in SI: status, cvxpy's status, ``Q, Y, gamma, xi, F`` (None if none),
-    the solve's wall time [s] and the iterations."""
-
-    status: Status
-    cvxpy_status: str
-    Q: np.ndarray | None = None
-    Y: np.ndarray | None = None
-    gamma: float | None = None
-    xi: float | None = None
-    F: np.ndarray | None = None
-    solver_time: float | None = None
-    iterations: int | None = None
-
-    @property
-    def has_solution(self) -> bool:
-        """True when ``F`` is available."""
-        return self.F is not None
-
-
 #: Clarabel settings tried in turn on each solve (through cvxpy), until one returns a
 #: solution the numpy check does not grade unusable. On the ship's program the first
 #: (presolve off) solved every state tried; cvxpy's defaults and the settings the 1-DOF
@@ -269,7 +247,7 @@ class GeneralLMI:
         self.problem = cp.Problem(cp.Minimize(gamma), cons)
         assert self.problem.is_dpp(), "the general Theorem-1 problem must be DPP"
 
-    def solve(self, x: np.ndarray, Q_outer: np.ndarray | None = None) -> GeneralSolution:
+    def solve(self, x: np.ndarray, Q_outer: np.ndarray | None = None) -> LMISolution:
         """Solve at state ``x`` (SI, shape (n,)), inside ``Q_outer`` when nested; never
         raises on solver trouble. ``solver_time`` is the wall time of all the attempts."""
         d = self.data
@@ -278,7 +256,7 @@ class GeneralLMI:
         xs = self._T_inv @ x
         r = float(np.sqrt(xs @ xs))
         if r < R_MIN:
-            return GeneralSolution(Status.OK, "origin", F=np.zeros((m, n)), gamma=0.0)
+            return LMISolution(Status.OK, "origin", F=np.zeros((m, n)), gamma=0.0)
         self.x_hat.value = xs / r
         self.inv_r2.value = min(1.0 / r**2, INV_R2_CAP)
         if self.Q_outer is not None:
@@ -287,7 +265,7 @@ class GeneralLMI:
             Qo = self._T_inv @ Q_outer @ self._T_inv.T / r**2
             self.Q_outer.value = 0.5 * (Qo + Qo.T)
         start = time.perf_counter()
-        last = GeneralSolution(Status.FAILED, "no attempt")
+        last = LMISolution(Status.FAILED, "no attempt")
         for settings in self.settings:
             sol = self._attempt(x, r, settings)
             if sol.status is Status.INFEASIBLE:
@@ -303,19 +281,19 @@ class GeneralLMI:
             last = sol
         return dataclasses.replace(last, solver_time=time.perf_counter() - start)
 
-    def _attempt(self, x: np.ndarray, r: float, settings: dict[str, Any]) -> GeneralSolution:
+    def _attempt(self, x: np.ndarray, r: float, settings: dict[str, Any]) -> LMISolution:
         n, m = self.data.n, self.data.m
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the status says "inaccurate" already
                 self.problem.solve(solver="CLARABEL", **settings)
         except cp.SolverError as err:
-            return GeneralSolution(Status.FAILED, f"solver error: {err}")
+            return LMISolution(Status.FAILED, f"solver error: {err}")
         status = status_from_cvxpy(self.problem.status)
         Qv, Yv, gv, xv = (v.value for v in self.variables)
         iterations = self.problem.solver_stats.num_iters
         if status not in (Status.OK, Status.INACCURATE) or any(v is None for v in (Qv, Yv, gv, xv)):
-            return GeneralSolution(status, str(self.problem.status), iterations=iterations)
+            return LMISolution(status, str(self.problem.status), iterations=iterations)
         assert Qv is not None and Yv is not None and gv is not None and xv is not None
         Qh = 0.5 * (Qv + Qv.T)
         try:
@@ -324,11 +302,9 @@ class GeneralLMI:
             L = np.linalg.cholesky(Qh)
             Fh = np.linalg.solve(L.T, np.linalg.solve(L, np.asarray(Yv).T)).T
         except np.linalg.LinAlgError:
-            return GeneralSolution(
-                Status.FAILED, f"{self.problem.status} (Q not positive definite)"
-            )
+            return LMISolution(Status.FAILED, f"{self.problem.status} (Q not positive definite)")
         T, r2 = self._T, r * r
-        return GeneralSolution(
+        return LMISolution(
             status,
             str(self.problem.status),
             Q=r2 * T @ Qh @ T.T,

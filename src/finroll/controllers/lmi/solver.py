@@ -67,7 +67,8 @@ CLARABEL_DEFAULTS: dict[str, Any] = {
 
 @dataclass(frozen=True)
 class LMISolution:
-    """One solve of Theorem 1, in SI (de-normalised).
+    """One solve of Theorem 1, in SI (de-normalised); the shapes below are the 1-DOF
+    plant's (``n`` = 3 states, ``m`` = 1 input), :mod:`.general`'s are ``(n, n)`` and ``(m, n)``.
 
     Attributes
     ----------
