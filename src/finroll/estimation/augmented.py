@@ -23,18 +23,17 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from finroll.controllers.base import ControlProblem
-from finroll.estimation.wave_models import WaveModel, van_loan
+from finroll.estimation.wave_models import WaveModel, van_loan, zero_order_hold
 
-__all__ = ["FIN_STATE_NOISE", "AugmentedModel", "build_augmented"]
+__all__ = ["FIN_STATE_NOISE", "R_FLOOR", "AugmentedModel", "build_augmented"]
 
 #: Intensity of the white noise on the fin angle state [rad^2/s]: the actuator's magnitude
 #: and slew limits, which the linear model lacks.
 FIN_STATE_NOISE = 1e-6
 #: Variance floor of a perfect sensor channel [SI^2] (keeps the innovation covariance regular).
-_R_FLOOR = 1e-14
+R_FLOOR = 1e-14
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,13 +137,11 @@ def build_augmented(
     fin[2] = np.sqrt(FIN_STATE_NOISE)
     columns.append(fin)
     _, Q = van_loan(Ac, np.array(columns).T, problem.Ts)
-    M = np.zeros((n + 1, n + 1))  # zero-order hold of the command
-    M[:n, :n], M[:n, n:] = Ac, Bc
-    F = expm(M * problem.Ts)
-    A, B = F[:n, :n], F[:n, n]
+    A, B_held = zero_order_hold(Ac, Bc, problem.Ts)
+    B = B_held[:, 0]
     rows = 3 if fin_measured else 2
     C = np.eye(n)[:rows]
-    R = np.diag(np.maximum(np.square(noise_std[:rows]), _R_FLOOR))
+    R = np.diag(np.maximum(np.square(noise_std[:rows]), R_FLOOR))
     Cd = np.zeros(n)
     Cd[iw] = wave.Cc[0]
     E_held = problem.linear.E  # finroll's RK4 discretisation with the moment held

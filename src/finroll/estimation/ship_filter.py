@@ -35,12 +35,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm
 
 from finroll.controllers.estimate import Estimate
-from finroll.estimation.augmented import FIN_STATE_NOISE
+from finroll.estimation.augmented import FIN_STATE_NOISE, R_FLOOR
 from finroll.estimation.kalman import kalman_gain
-from finroll.estimation.wave_models import WaveModel, van_loan
+from finroll.estimation.wave_models import WaveModel, van_loan, zero_order_hold
 
 __all__ = [
     "MEASURED",
@@ -63,7 +62,6 @@ SHIP_CHANNELS = (
 )
 #: The lateral states a ship's sensors measure (the fin angle only when fitted and measured).
 MEASURED = ("r", "psi", "p", "phi", "delta", "alpha_m")
-_R_FLOOR = 1e-14
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,13 +172,10 @@ def build_ship_augmented(
             col[lat.index(servo)] = np.sqrt(FIN_STATE_NOISE)
             columns.append(col)
     _, Q = van_loan(Ac, np.array(columns).T, problem.Ts)
-    M = np.zeros((n + m, n + m))  # zero-order hold of the commands
-    M[:n, :n], M[:n, n:] = Ac, Bc
-    F = expm(M * problem.Ts)
-    A, B = F[:n, :n], F[:n, n:]
+    A, B = zero_order_hold(Ac, Bc, problem.Ts)
     measured = tuple(k for k in lat.state_names if k in noise_std)
     C = np.eye(n)[[lat.index(k) for k in measured]]
-    R = np.diag(np.maximum(np.square([noise_std[k] for k in measured]), _R_FLOOR))
+    R = np.diag(np.maximum(np.square([noise_std[k] for k in measured]), R_FLOOR))
     Cd = np.zeros((3, n))
     Cd[:, iw] = wave.Cc
     g = np.linalg.lstsq(lat.E, A[:nl, iw], rcond=None)[0] if nw else np.zeros((3, 0))

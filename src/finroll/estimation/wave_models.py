@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm, solve_continuous_lyapunov
 
-__all__ = ["WaveModel", "none_model", "random_walk", "resonator", "van_loan"]
+__all__ = ["WaveModel", "none_model", "random_walk", "resonator", "van_loan", "zero_order_hold"]
 
 
 def van_loan(Ac: np.ndarray, Gc: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -38,6 +38,18 @@ def van_loan(Ac: np.ndarray, Gc: np.ndarray, Ts: float) -> tuple[np.ndarray, np.
     A = F[n:, n:].T
     Q = A @ F[:n, n:]
     return A, 0.5 * (Q + Q.T)
+
+
+def zero_order_hold(Ac: np.ndarray, Bc: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact sampling of ``x' = Ac x + Bc u`` with ``u`` held over ``Ts`` [s]: ``(A, B)``.
+
+    Both from one matrix exponential of ``[[Ac, Bc], [0, 0]] Ts``; ``B`` has ``Bc``'s columns.
+    """
+    n, m = Bc.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = Ac, Bc
+    F = expm(M * Ts)
+    return F[:n, :n], F[:n, n:]
 
 
 @dataclass(frozen=True, eq=False)
