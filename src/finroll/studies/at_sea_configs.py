@@ -93,8 +93,9 @@ def robustness_config(
     transient: float = 120.0,
     seed: int = 2016,
     options: Mapping[str, Mapping[str, Any]] | None = None,
+    base: str = "ss6",
 ) -> SweepConfig:
-    """``ss6`` with ``samples`` truth plants (the first nominal), each field +-half_width."""
+    """``base`` with ``samples`` truth plants (the first nominal), each field +-half_width."""
     unc = {
         "samples": samples,
         "seed": seed,
@@ -102,7 +103,7 @@ def robustness_config(
         **{f: half_width for f in ("inertia_rel", "damping_rel", "GM_rel", "fin_lift_rel")},
     }
     axes = {"uncertainty": unc}
-    return campaign_config("robustness", "ss6", controllers, duration, transient, axes, options)
+    return campaign_config("robustness", base, controllers, duration, transient, axes, options)
 
 
 def sizing_configs(

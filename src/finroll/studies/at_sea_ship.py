@@ -28,7 +28,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-from finroll.studies.at_sea_configs import FIN_SCALES, campaign_config
+from finroll.studies.at_sea_configs import FIN_SCALES, campaign_config, robustness_config
 from finroll.sweep import SweepConfig
 
 if TYPE_CHECKING:
@@ -86,15 +86,11 @@ def ship_robustness_config(
     seed: int = 2016,
     options: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> SweepConfig:
-    """``sn-ss6-beam`` with ``samples`` truth ships (the first nominal), each field +-half_width."""
-    unc = {
-        "samples": samples,
-        "seed": seed,
-        "include_nominal": True,
-        **{f: half_width for f in ("inertia_rel", "damping_rel", "GM_rel", "fin_lift_rel")},
-    }
-    axes = {"uncertainty": unc}
-    return campaign_config("robustness", SHIP_BASE, controllers, duration, transient, axes, options)
+    """``sn-ss6-beam`` with ``samples`` truth ships (the first nominal), each field +-half_width
+    (the 1-DOF :func:`~finroll.studies.at_sea_configs.robustness_config` on the ship's base)."""
+    return robustness_config(
+        controllers, samples, half_width, duration, transient, seed, options, base=SHIP_BASE
+    )
 
 
 def ship_sizing_configs(
